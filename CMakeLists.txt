@@ -1,0 +1,76 @@
+cmake_minimum_required(VERSION 3.22)
+project(synet_rt VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SYNET_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+option(SYNET_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(SYNET_BUILD_TOOLS "Build the offline tools (ONNX import; needs libonnx/protobuf)" ON)
+option(SYNET_BUILD_TESTS "Build the test suite" ON)
+option(SYNET_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+include(cmake/Warnings.cmake)
+include(cmake/Sanitizers.cmake)
+
+find_package(Threads REQUIRED)
+
+# ---- on-board core: runtime + reference kernels (no protobuf, no OpenCV) ----
+file(GLOB_RECURSE SYNET_RUNTIME_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/runtime/src/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/ref/*.cpp)
+list(FILTER SYNET_RUNTIME_SOURCES EXCLUDE REGEX ".*/deploy_writer\\.cpp$")
+add_library(synet_runtime STATIC ${SYNET_RUNTIME_SOURCES})
+target_include_directories(synet_runtime
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/runtime/src ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
+# Internal headers are visible to the project's own tools and tests.
+add_library(synet_internal INTERFACE)
+target_include_directories(synet_internal INTERFACE
+  ${CMAKE_CURRENT_SOURCE_DIR}/runtime/src ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
+target_link_libraries(synet_runtime PUBLIC Threads::Threads)
+synet_set_warnings(synet_runtime)
+
+# ---- deploy-file writer (offline, dependency-free) ----
+add_library(synet_deploy_writer STATIC runtime/src/deploy/deploy_writer.cpp)
+target_link_libraries(synet_deploy_writer PUBLIC synet_runtime synet_internal)
+synet_set_warnings(synet_deploy_writer)
+
+# ---- NumPy .npy reading/writing for the CLI and tests (offline, no deps) ----
+file(GLOB SYNET_NPY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/common/*.cpp)
+add_library(synet_npy STATIC ${SYNET_NPY_SOURCES})
+target_include_directories(synet_npy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps/common)
+target_link_libraries(synet_npy PUBLIC synet_runtime)
+synet_set_warnings(synet_npy)
+
+if(SYNET_BUILD_TOOLS)
+  # Debian's ONNXConfig needs protobuf found first.
+  find_package(Protobuf REQUIRED)
+  find_package(ONNX REQUIRED)
+  file(GLOB SYNET_IMPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/onnx_import/*.cpp)
+  add_library(synet_onnx_import STATIC ${SYNET_IMPORT_SOURCES})
+  target_include_directories(synet_onnx_import PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/models/onnx_import)
+  target_compile_definitions(synet_onnx_import PUBLIC ONNX_NAMESPACE=onnx ONNX_ML=1)
+  target_link_libraries(synet_onnx_import PUBLIC synet_runtime synet_internal synet_deploy_writer onnx onnx_proto protobuf::libprotobuf)
+  synet_set_warnings(synet_onnx_import)
+
+  file(GLOB SYNET_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/synet/*.cpp)
+  add_executable(synet ${SYNET_APP_SOURCES})
+  target_link_libraries(synet PRIVATE synet_runtime synet_internal synet_onnx_import synet_npy)
+  synet_set_warnings(synet)
+endif()
+
+if(SYNET_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(SYNET_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
