@@ -1,1 +1,45 @@
-int main(){return 0;}
+// `synet`: one program, several subcommands (git-style).
+#include <cstdio>
+#include <cstring>
+
+#include "commands.h"
+
+namespace {
+
+struct Command {
+  const char* name;
+  const char* summary;
+  int (*run)(int argc, char** argv);
+};
+
+constexpr Command kCommands[] = {
+    {"convert", "ONNX model -> .synet deploy file (shapes resolved, constants folded, ops fused)",
+     synet::cli::cmd_convert},
+    {"inspect", "print a model's graph, MACs per op, weight bytes and arena plan", synet::cli::cmd_inspect},
+    {"infer", "run a model on .npy inputs and write every output as .npy", synet::cli::cmd_infer},
+    {"bench", "time repeated runs of a model (latency distribution)", synet::cli::cmd_bench},
+};
+
+void print_usage(std::FILE* f) {
+  std::fprintf(f, "usage: synet COMMAND [ARGS...]\n\nSyNeT-RT: traversability models on robot CPUs.\n\ncommands:\n");
+  for (const auto& c : kCommands) std::fprintf(f, "  %-10s %s\n", c.name, c.summary);
+  std::fprintf(f, "\n'synet COMMAND --help' describes a command.\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    print_usage(stderr);
+    return 2;
+  }
+  if (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0 || std::strcmp(argv[1], "help") == 0) {
+    print_usage(stdout);
+    return 0;
+  }
+  for (const auto& c : kCommands)
+    if (std::strcmp(argv[1], c.name) == 0) return c.run(argc - 2, argv + 2);
+  std::fprintf(stderr, "synet: unknown command '%s'\n\n", argv[1]);
+  print_usage(stderr);
+  return 2;
+}

@@ -69,6 +69,7 @@ class Model {
   struct Impl;
 
  private:
+  friend struct ModelFactory;
   explicit Model(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
@@ -134,6 +135,7 @@ class Session {
   struct Impl;
 
  private:
+  friend struct SessionFactory;
   explicit Session(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };

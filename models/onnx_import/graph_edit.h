@@ -1,0 +1,43 @@
+// Small helpers shared by the graph passes: use/def queries, constant
+// inspection, node removal and topological sorting.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "graph.h"
+#include "synet/status.h"
+
+namespace synet {
+
+// Who produces and who reads each tensor. Valid until the graph changes.
+struct TensorUses {
+  std::vector<int32_t> producer;                // node index, -1 if none
+  std::vector<std::vector<int32_t>> consumers;  // node index per use (a node reading twice appears twice)
+  std::vector<uint8_t> is_graph_output;
+
+  // The only node that reads `t`, or -1 when `t` has several uses, no use,
+  // or is a graph output (so it must stay materialised).
+  int32_t sole_consumer(int32_t t) const;
+  size_t use_count(int32_t t) const;
+};
+TensorUses compute_uses(const Graph& g);
+
+const TensorInfo& tensor(const Graph& g, int32_t t);
+// A constant float32/int64/int32 tensor with one element -> its value.
+bool constant_scalar(const Graph& g, int32_t t, double* value);
+bool is_const_f32(const Graph& g, int32_t t);
+
+// Replaces every read of `from` by `to` in node inputs (not graph outputs).
+void replace_reads(Graph& g, int32_t from, int32_t to);
+// Drops nodes whose flag is set, keeping the order of the rest.
+void erase_nodes(Graph& g, const std::vector<uint8_t>& remove);
+// `base` if no tensor is named so, else base_1, base_2, ...
+std::string unique_tensor_name(const Graph& g, const std::string& base);
+
+// Stable topological sort (Kahn; original order breaks ties). InvalidModel
+// naming the nodes involved when a cycle or an unproduced input exists.
+Status topo_sort(Graph& g);
+
+}  // namespace synet

@@ -1,0 +1,216 @@
+// MatMul (numpy semantics: 1-D operands, broadcast batch dims) and Gemm.
+#include <vector>
+
+#include "ops/compute/compute_common.h"
+#include "ops/compute/compute_defs.h"
+#include "ref/gemm_ref.h"
+#include "ref/matmul_ref.h"
+#include "str_cat.h"
+
+namespace synet::compute {
+
+namespace {
+
+struct MatMulPlan {
+  Shape out;
+  MatMulParams p;
+  std::vector<int64_t> a_offsets, b_offsets;
+};
+
+Expected<MatMulPlan> plan_matmul(const NodeView& v) {
+  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 2, 1, 1));
+  SYNET_RETURN_IF_ERROR(check_attrs(v, {}));
+  SYNET_RETURN_IF_ERROR(require_float(v, 0, "A"));
+  SYNET_RETURN_IF_ERROR(require_float(v, 1, "B"));
+  const Shape& as = v.input(0)->shape;
+  const Shape& bs = v.input(1)->shape;
+  if (as.rank < 1 || bs.rank < 1)
+    return InvalidModel(cat(v.where(), "MatMul operands must have rank >= 1, got A ", as.to_string(), " and B ",
+                            bs.to_string()));
+  // Promote 1-D operands to matrices ([K] -> [1,K] for A, [K,1] for B); the
+  // promoted axis is dropped from the output again.
+  Shape a = as, b = bs;
+  if (as.rank == 1) a = Shape{1, as[0]};
+  if (bs.rank == 1) b = Shape{bs[0], 1};
+  const int64_t m = a[a.rank - 2], k = a[a.rank - 1], k2 = b[b.rank - 2], n = b[b.rank - 1];
+  if (k != k2)
+    return InvalidModel(cat(v.where(), "inner dimensions differ: A ", as.to_string(), " has K = ", k, ", B ",
+                            bs.to_string(), " has K = ", k2));
+  const int ra = a.rank - 2, rb = b.rank - 2;
+  const int rbatch = ra > rb ? ra : rb;
+  Shape batch;
+  batch.rank = rbatch;
+  for (int i = 0; i < rbatch; ++i) {
+    const int ia = i - (rbatch - ra), ib = i - (rbatch - rb);
+    const int64_t da = ia >= 0 ? a[ia] : 1, db = ib >= 0 ? b[ib] : 1;
+    if (da != db && da != 1 && db != 1)
+      return InvalidModel(cat(v.where(), "batch dimensions of A ", as.to_string(), " and B ", bs.to_string(),
+                              " do not broadcast (", da, " vs ", db, " at batch axis ", i, ")"));
+    batch[i] = da == 1 ? db : da;
+  }
+  MatMulPlan plan;
+  plan.out = batch;
+  if (as.rank != 1) plan.out[plan.out.rank++] = m;
+  if (bs.rank != 1) plan.out[plan.out.rank++] = n;
+  if (plan.out.rank > kMaxRank)
+    return Unsupported(cat(v.where(), "output rank ", plan.out.rank, " exceeds ", kMaxRank));
+  SYNET_RETURN_IF_ERROR(check_shape(v, plan.out, "output Y"));
+  plan.p.m = m;
+  plan.p.n = n;
+  plan.p.k = k;
+  plan.p.batch = batch.numel();
+
+  // Per-batch matrix offsets; only needed when an operand is broadcast.
+  bool a_plain = ra == rbatch, b_plain = rb == rbatch;
+  for (int i = 0; i < rbatch; ++i) {
+    if (i >= rbatch - ra && a[i - (rbatch - ra)] != batch[i]) a_plain = false;
+    if (i >= rbatch - rb && b[i - (rbatch - rb)] != batch[i]) b_plain = false;
+  }
+  if (!a_plain || !b_plain) {
+    plan.a_offsets.resize(static_cast<size_t>(plan.p.batch));
+    plan.b_offsets.resize(static_cast<size_t>(plan.p.batch));
+    for (int64_t bi = 0; bi < plan.p.batch; ++bi) {
+      int64_t rem = bi, oa = 0, ob = 0, sa = m * k, sb = k * n;
+      for (int i = rbatch - 1; i >= 0; --i) {
+        const int64_t idx = rem % batch[i];
+        rem /= batch[i];
+        const int ia = i - (rbatch - ra), ib = i - (rbatch - rb);
+        if (ia >= 0) {
+          if (a[ia] != 1) oa += idx * sa;
+          sa *= a[ia];
+        }
+        if (ib >= 0) {
+          if (b[ib] != 1) ob += idx * sb;
+          sb *= b[ib];
+        }
+      }
+      plan.a_offsets[static_cast<size_t>(bi)] = oa;
+      plan.b_offsets[static_cast<size_t>(bi)] = ob;
+    }
+  }
+  return plan;
+}
+
+class MatMulKernel final : public Kernel {
+ public:
+  explicit MatMulKernel(MatMulPlan plan) : plan_(std::move(plan)) {
+    plan_.p.a_offsets = plan_.a_offsets.empty() ? nullptr : plan_.a_offsets.data();
+    plan_.p.b_offsets = plan_.b_offsets.empty() ? nullptr : plan_.b_offsets.data();
+  }
+  const char* name() const override { return "matmul_f32_ref"; }
+  Status run(const KernelArgs& a) override {
+    matmul_f32_ref(plan_.p, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), a.outputs[0].as<float>(),
+                   a.pool);
+    return {};
+  }
+
+ private:
+  MatMulPlan plan_;
+};
+
+Expected<GemmParams> parse_gemm(const NodeView& v) {
+  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 3, 1, 1));
+  SYNET_RETURN_IF_ERROR(check_attrs(v, {{"alpha", AttrType::kFloat},
+                                        {"beta", AttrType::kFloat},
+                                        {"transA", AttrType::kInt},
+                                        {"transB", AttrType::kInt}}));
+  SYNET_RETURN_IF_ERROR(require_float(v, 0, "A"));
+  SYNET_RETURN_IF_ERROR(require_float(v, 1, "B"));
+  SYNET_RETURN_IF_ERROR(optional_float(v, 2, "C"));
+  GemmParams p;
+  for (const char* t : {"transA", "transB"}) {
+    const int64_t x = v.node.attr_int(t, 0);
+    if (x != 0 && x != 1) return InvalidModel(cat(v.where(), "attribute '", t, "' = ", x, " must be 0 or 1"));
+  }
+  p.trans_a = v.node.attr_int("transA", 0) == 1;
+  p.trans_b = v.node.attr_int("transB", 0) == 1;
+  p.alpha = v.node.attr_float("alpha", 1.f);
+  p.beta = v.node.attr_float("beta", 1.f);
+  const Shape& as = v.input(0)->shape;
+  const Shape& bs = v.input(1)->shape;
+  if (as.rank != 2 || bs.rank != 2)
+    return InvalidModel(cat(v.where(), "A and B must be 2-D, got A ", as.to_string(), " and B ", bs.to_string()));
+  p.m = p.trans_a ? as[1] : as[0];
+  p.k = p.trans_a ? as[0] : as[1];
+  const int64_t kb = p.trans_b ? bs[1] : bs[0];
+  p.n = p.trans_b ? bs[0] : bs[1];
+  if (kb != p.k)
+    return InvalidModel(cat(v.where(), "inner dimensions differ: A ", as.to_string(), " (transA=", p.trans_a,
+                            ") has K = ", p.k, ", B ", bs.to_string(), " (transB=", p.trans_b, ") has K = ", kb));
+  if (const TensorInfo* c = v.input(2)) {
+    const Shape& cs = c->shape;
+    // Unidirectional broadcast of C to [M, N].
+    int64_t cm = 1, cn = 1;
+    if (cs.rank == 1) {
+      cn = cs[0];
+    } else if (cs.rank == 2) {
+      cm = cs[0];
+      cn = cs[1];
+    } else if (cs.rank != 0) {
+      return InvalidModel(cat(v.where(), "C has shape ", cs.to_string(), "; it must broadcast to [", p.m, ", ", p.n,
+                              "]"));
+    }
+    if ((cm != 1 && cm != p.m) || (cn != 1 && cn != p.n))
+      return InvalidModel(cat(v.where(), "C has shape ", cs.to_string(), "; it must broadcast to [", p.m, ", ", p.n,
+                              "]"));
+    p.c_stride_n = cn == 1 ? 0 : 1;
+    p.c_stride_m = cm == 1 ? 0 : cn;
+  }
+  return p;
+}
+
+class GemmKernel final : public Kernel {
+ public:
+  explicit GemmKernel(const GemmParams& p) : p_(p) {}
+  const char* name() const override { return "gemm_f32_ref"; }
+  Status run(const KernelArgs& a) override {
+    const float* c = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
+    gemm_f32_ref(p_, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), c, a.outputs[0].as<float>(),
+                 a.pool);
+    return {};
+  }
+
+ private:
+  GemmParams p_;
+};
+
+}  // namespace
+
+Status matmul_infer(const NodeView& v) {
+  SYNET_ASSIGN_OR_RETURN(MatMulPlan plan, plan_matmul(v));
+  set_output(v, 0, DType::kFloat32, plan.out);
+  return {};
+}
+
+Expected<std::unique_ptr<Kernel>> matmul_create(const NodeView& v, const KernelConfig&) {
+  SYNET_ASSIGN_OR_RETURN(MatMulPlan plan, plan_matmul(v));
+  return make_kernel<MatMulKernel>(std::move(plan));
+}
+
+uint64_t matmul_macs(const NodeView& v) {
+  const TensorInfo* a = v.input(0);
+  if (a == nullptr || a->shape.rank < 1) return 0;
+  const int64_t k = a->shape[a->shape.rank - 1];
+  return mul_macs({static_cast<int64_t>(output_numel_macs(v)), k});
+}
+
+Status gemm_infer(const NodeView& v) {
+  SYNET_ASSIGN_OR_RETURN(GemmParams p, parse_gemm(v));
+  SYNET_RETURN_IF_ERROR(check_shape(v, Shape{p.m, p.n}, "output Y"));
+  set_output(v, 0, DType::kFloat32, Shape{p.m, p.n});
+  return {};
+}
+
+Expected<std::unique_ptr<Kernel>> gemm_create(const NodeView& v, const KernelConfig&) {
+  SYNET_ASSIGN_OR_RETURN(GemmParams p, parse_gemm(v));
+  return make_kernel<GemmKernel>(p);
+}
+
+uint64_t gemm_macs(const NodeView& v) {
+  const TensorInfo* a = v.input(0);
+  if (a == nullptr || a->shape.rank != 2) return 0;
+  const int64_t k = v.node.attr_int("transA", 0) == 1 ? a->shape[0] : a->shape[1];
+  return mul_macs({static_cast<int64_t>(output_numel_macs(v)), k});
+}
+
+}  // namespace synet::compute

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Installs the Debian packages SyNeT-RT needs, only those missing.
+#   scripts/install_deps.sh          build + run (compiler, cmake, onnx/protobuf, gtest)
+#   scripts/install_deps.sh --test   also what the full test suite needs (PyTorch for
+#                                    reference outputs, ONNX node-test generator, clang fuzzing)
+set -euo pipefail
+pkgs=(build-essential cmake ninja-build ccache pkg-config libgtest-dev libgmock-dev libbenchmark-dev
+      libonnx-dev libprotobuf-dev protobuf-compiler)
+if [[ "${1:-}" == "--test" ]]; then
+  pkgs+=(python3-numpy python3-torch python3-torchvision python3-onnx clang libclang-rt-14-dev)
+fi
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "installing: ${missing[*]}"
+  SUDO=""
+  [[ $(id -u) -ne 0 ]] && SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Fuzzes the .synet deploy loader: builds with clang (libFuzzer + ASan + UBSan)
+# in build-fuzz/, writes a seed corpus with the deploy writer, and runs the
+# fuzzer for a bounded time. Exits non-zero if it finds a crash, a leak, a
+# timeout or an out-of-memory input (the reproducer lands in
+# build-fuzz/fuzz-artifacts/).
+#   scripts/run_fuzz.sh [seconds=60]
+set -euo pipefail
+
+seconds=${1:-60}
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=$root/build-fuzz
+
+CC=${CC:-clang} CXX=${CXX:-clang++} cmake -S "$root" -B "$build" -G Ninja \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSYNET_FUZZ=ON \
+  -DSYNET_BUILD_TOOLS=OFF -DSYNET_BUILD_TESTS=OFF >/dev/null
+ninja -C "$build" fuzz_deploy_loader make_fuzz_seeds
+
+seeds=$build/fuzz-seeds
+corpus=$build/fuzz-corpus
+artifacts=$build/fuzz-artifacts
+mkdir -p "$seeds" "$corpus" "$artifacts"
+"$build/tests/fuzz/make_fuzz_seeds" "$seeds"
+
+# New inputs go to $corpus; $seeds is read-only input. Two cores: one worker.
+set +e
+"$build/tests/fuzz/fuzz_deploy_loader" \
+  -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 -max_len=8192 \
+  -dict="$root/tests/fuzz/deploy.dict" -artifact_prefix="$artifacts/" \
+  -print_final_stats=1 "$corpus" "$seeds"
+rc=$?
+set -e
+if [[ $rc -ne 0 ]]; then
+  echo "run_fuzz.sh: fuzzer failed (exit $rc); reproducers in $artifacts" >&2
+  exit "$rc"
+fi
+echo "run_fuzz.sh: no crashes in ${seconds}s"

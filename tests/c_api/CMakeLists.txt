@@ -1,0 +1,6 @@
+add_executable(synet_c_api_test c_api_test.c)
+set_source_files_properties(c_api_test.c PROPERTIES LANGUAGE C)
+target_link_libraries(synet_c_api_test PRIVATE synet_runtime m)
+set_target_properties(synet_c_api_test PROPERTIES LINKER_LANGUAGE CXX)
+add_test(NAME c_api_bundled_model COMMAND synet_c_api_test ${CMAKE_BINARY_DIR}/lort_tiny.synet)
+set_tests_properties(c_api_bundled_model PROPERTIES LABELS unit FIXTURES_REQUIRED bundled_synet)

@@ -1,0 +1,37 @@
+# End-to-end checks of the `synet` program on the bundled model.
+add_executable(npy_compare npy_compare.cpp)
+target_link_libraries(npy_compare PRIVATE synet_npy)
+
+set(BUNDLED ${PROJECT_SOURCE_DIR}/models/bundled)
+set(EXPECT_FAIL ${CMAKE_CURRENT_SOURCE_DIR}/expect_failure.sh)
+add_test(NAME cli_help COMMAND synet --help)
+add_test(NAME cli_help_each COMMAND sh -c "for c in convert inspect infer bench; do $<TARGET_FILE:synet> $c --help >/dev/null || exit 1; done")
+
+add_test(NAME cli_convert_bundled COMMAND synet convert ${BUNDLED}/lort_tiny.onnx -o ${CMAKE_BINARY_DIR}/lort_tiny.synet)
+set_tests_properties(cli_convert_bundled PROPERTIES FIXTURES_SETUP bundled_synet)
+add_test(NAME cli_inspect_bundled COMMAND synet inspect ${CMAKE_BINARY_DIR}/lort_tiny.synet)
+set_tests_properties(cli_inspect_bundled PROPERTIES FIXTURES_REQUIRED bundled_synet
+  PASS_REGULAR_EXPRESSION "arena / bound")
+foreach(src synet onnx)
+  if(src STREQUAL "synet")
+    set(model ${CMAKE_BINARY_DIR}/lort_tiny.synet)
+  else()
+    set(model ${BUNDLED}/lort_tiny.onnx)
+  endif()
+  set(dir ${CMAKE_BINARY_DIR}/cli_infer_${src})
+  add_test(NAME cli_infer_bundled_${src}
+    COMMAND sh -c "$<TARGET_FILE:synet> infer ${model} --input image=${BUNDLED}/lort_tiny_input.npy --output ${dir} --threads 2 && $<TARGET_FILE:npy_compare> ${dir}/score.npy ${BUNDLED}/lort_tiny_output.npy")
+  set_tests_properties(cli_infer_bundled_${src} PROPERTIES FIXTURES_REQUIRED bundled_synet)
+endforeach()
+add_test(NAME cli_unknown_command COMMAND ${EXPECT_FAIL} "unknown command .frobnicate." $<TARGET_FILE:synet> frobnicate)
+add_test(NAME cli_infer_missing_input COMMAND ${EXPECT_FAIL} "no data for input .image."
+  $<TARGET_FILE:synet> infer ${BUNDLED}/lort_tiny.onnx --output ${CMAKE_BINARY_DIR}/cli_bad)
+# Wrong input shape: a clear error and a non-zero exit.
+add_test(NAME cli_infer_wrong_input COMMAND ${EXPECT_FAIL} "holds float32 1x1x30x40 but input .image. is float32 1x3x240x320"
+  $<TARGET_FILE:synet> infer ${CMAKE_BINARY_DIR}/lort_tiny.synet --input image=${BUNDLED}/lort_tiny_output.npy --output ${CMAKE_BINARY_DIR}/cli_bad)
+set_tests_properties(cli_infer_wrong_input PROPERTIES FIXTURES_REQUIRED bundled_synet)
+# A corrupted deploy file: refused with a message.
+add_test(NAME cli_inspect_corrupt COMMAND sh -c "head -c 1000 ${CMAKE_BINARY_DIR}/lort_tiny.synet > ${CMAKE_BINARY_DIR}/trunc.synet && ${EXPECT_FAIL} 'invalid model' $<TARGET_FILE:synet> inspect ${CMAKE_BINARY_DIR}/trunc.synet")
+set_tests_properties(cli_inspect_corrupt PROPERTIES FIXTURES_REQUIRED bundled_synet)
+set_tests_properties(cli_help cli_help_each cli_unknown_command cli_convert_bundled cli_inspect_bundled
+  cli_infer_bundled_synet cli_infer_bundled_onnx cli_infer_wrong_input cli_infer_missing_input cli_inspect_corrupt PROPERTIES LABELS cli)

@@ -1,0 +1,136 @@
+// Builds small ONNX ModelProtos in C++ for the importer tests.
+#pragma once
+
+#include <cstddef>
+#include <cstring>
+#include <initializer_list>
+#include <string>
+#include <vector>
+
+#include <onnx/onnx_pb.h>
+
+#include "onnx_import.h"
+#include "ops/op_def.h"
+
+namespace synet::testing {
+
+class OnnxBuilder {
+ public:
+  explicit OnnxBuilder(int64_t opset = 13) {
+    model_.set_ir_version(7);
+    model_.set_producer_name("synet-test");
+    auto* op = model_.add_opset_import();
+    op->set_domain("");
+    op->set_version(opset);
+  }
+
+  onnx::GraphProto* graph() { return model_.mutable_graph(); }
+  onnx::ModelProto& model() { return model_; }
+
+  // dims < 0 become a symbolic dim named "N".
+  void input(const std::string& name, std::vector<int64_t> dims, int32_t elem = onnx::TensorProto::FLOAT) {
+    value_info(graph()->add_input(), name, dims, elem);
+  }
+  void output(const std::string& name, std::vector<int64_t> dims = {}, int32_t elem = onnx::TensorProto::FLOAT,
+              bool with_shape = false) {
+    auto* vi = graph()->add_output();
+    vi->set_name(name);
+    vi->mutable_type()->mutable_tensor_type()->set_elem_type(elem);
+    if (with_shape) set_dims(vi, dims);
+  }
+
+  onnx::TensorProto* init_f32(const std::string& name, std::vector<int64_t> dims, std::vector<float> v,
+                              bool raw = true) {
+    auto* t = graph()->add_initializer();
+    fill(t, name, dims, onnx::TensorProto::FLOAT);
+    if (raw) {
+      t->set_raw_data(std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float)));
+    } else {
+      for (float f : v) t->add_float_data(f);
+    }
+    return t;
+  }
+  onnx::TensorProto* init_i64(const std::string& name, std::vector<int64_t> dims, std::vector<int64_t> v,
+                              bool raw = false) {
+    auto* t = graph()->add_initializer();
+    fill(t, name, dims, onnx::TensorProto::INT64);
+    if (raw) {
+      t->set_raw_data(std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(int64_t)));
+    } else {
+      for (int64_t i : v) t->add_int64_data(i);
+    }
+    return t;
+  }
+  void scalar_f32(const std::string& name, float v) { init_f32(name, {}, {v}); }
+
+  onnx::NodeProto* node(const std::string& op, std::vector<std::string> ins, std::vector<std::string> outs,
+                        const std::string& name = "") {
+    auto* n = graph()->add_node();
+    n->set_op_type(op);
+    n->set_name(name.empty() ? op + "_" + std::to_string(graph()->node_size()) : name);
+    for (auto& i : ins) n->add_input(i);
+    for (auto& o : outs) n->add_output(o);
+    return n;
+  }
+
+  static void attr_i(onnx::NodeProto* n, const std::string& name, int64_t v) {
+    auto* a = n->add_attribute();
+    a->set_name(name);
+    a->set_type(onnx::AttributeProto::INT);
+    a->set_i(v);
+  }
+  static void attr_f(onnx::NodeProto* n, const std::string& name, float v) {
+    auto* a = n->add_attribute();
+    a->set_name(name);
+    a->set_type(onnx::AttributeProto::FLOAT);
+    a->set_f(v);
+  }
+  static void attr_ints(onnx::NodeProto* n, const std::string& name, std::vector<int64_t> v) {
+    auto* a = n->add_attribute();
+    a->set_name(name);
+    a->set_type(onnx::AttributeProto::INTS);
+    for (int64_t i : v) a->add_ints(i);
+  }
+
+  std::string bytes() const { return model_.SerializeAsString(); }
+
+  Expected<Graph> import(const ImportOptions& opt = {}) const {
+    std::string b = bytes();
+    return import_onnx_bytes(std::span<const std::byte>(reinterpret_cast<const std::byte*>(b.data()), b.size()),
+                             opt);
+  }
+
+ private:
+  static void fill(onnx::TensorProto* t, const std::string& name, const std::vector<int64_t>& dims, int32_t type) {
+    t->set_name(name);
+    t->set_data_type(type);
+    for (int64_t d : dims) t->add_dims(d);
+  }
+  static void set_dims(onnx::ValueInfoProto* vi, const std::vector<int64_t>& dims) {
+    auto* shape = vi->mutable_type()->mutable_tensor_type()->mutable_shape();
+    for (int64_t d : dims) {
+      auto* dim = shape->add_dim();
+      if (d < 0) {
+        dim->set_dim_param("N");
+      } else {
+        dim->set_dim_value(d);
+      }
+    }
+  }
+  static void value_info(onnx::ValueInfoProto* vi, const std::string& name, const std::vector<int64_t>& dims,
+                         int32_t elem) {
+    vi->set_name(name);
+    vi->mutable_type()->mutable_tensor_type()->set_elem_type(elem);
+    set_dims(vi, dims);
+  }
+
+  onnx::ModelProto model_;
+};
+
+inline bool ops_available(std::initializer_list<OpType> ops) {
+  for (OpType op : ops)
+    if (find_op_def(op) == nullptr) return false;
+  return true;
+}
+
+}  // namespace synet::testing
