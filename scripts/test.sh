@@ -39,5 +39,6 @@ if [[ "${SYNET_QUICK:-0}" != 1 ]]; then
 fi
 
 step "full test suite (Release)"
+export SYNET_REQUIRE_ACCEPTANCE=1
 cd "$root"
 ctest --test-dir build -j "$jobs" --output-on-failure --timeout 1800

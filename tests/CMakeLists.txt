@@ -8,7 +8,7 @@ file(GLOB SYNET_UNIT_TEST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*_test.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/deploy/*_test.cpp)
 add_executable(synet_unit_tests ${SYNET_UNIT_TEST_SOURCES})
-target_link_libraries(synet_unit_tests PRIVATE synet_runtime synet_internal synet_deploy_writer GTest::gtest_main)
+target_link_libraries(synet_unit_tests PRIVATE synet_runtime synet_internal synet_deploy_writer synet_npy GTest::gtest_main)
 synet_set_warnings(synet_unit_tests)
 gtest_discover_tests(synet_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 

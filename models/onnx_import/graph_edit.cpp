@@ -66,6 +66,17 @@ void erase_nodes(Graph& g, const std::vector<uint8_t>& remove) {
   g.nodes.resize(w);
 }
 
+void replace_matched(Graph& g, const std::vector<int32_t>& matched, int32_t at, Node fused,
+                     std::vector<uint8_t>& remove) {
+  for (int32_t n : matched) {
+    remove[static_cast<size_t>(n)] = 1;
+    g.nodes[static_cast<size_t>(n)].inputs.clear();
+    g.nodes[static_cast<size_t>(n)].outputs.clear();
+  }
+  remove[static_cast<size_t>(at)] = 0;
+  g.nodes[static_cast<size_t>(at)] = std::move(fused);
+}
+
 std::string unique_tensor_name(const Graph& g, const std::string& base) {
   if (g.find_tensor(base) < 0) return base;
   for (int i = 1;; ++i) {

@@ -33,6 +33,14 @@ bool is_const_f32(const Graph& g, int32_t t);
 void replace_reads(Graph& g, int32_t from, int32_t to);
 // Drops nodes whose flag is set, keeping the order of the rest.
 void erase_nodes(Graph& g, const std::vector<uint8_t>& remove);
+// For a fusion pass: flags every node of `matched` in `remove` and empties it,
+// then puts `fused` in slot `at` (one of `matched`) and unflags that slot.
+// Emptying matters because the pass keeps scanning before erase_nodes():
+// compute_uses() must not see the matched nodes as producers or consumers.
+// `at` should be the matched node latest in the order, so every input of
+// `fused` is produced before it.
+void replace_matched(Graph& g, const std::vector<int32_t>& matched, int32_t at, Node fused,
+                     std::vector<uint8_t>& remove);
 // `base` if no tensor is named so, else base_1, base_2, ...
 std::string unique_tensor_name(const Graph& g, const std::string& base);
 

@@ -94,7 +94,12 @@ constexpr int64_t kMaxInputElements = int64_t{1} << 36;
 Status check_input_size(const std::string& name, const Shape& s) {
   int64_t n = 1;
   for (int i = 0; i < s.rank; ++i) {
-    if (s[i] <= 0 || s[i] > kMaxInputElements / n)
+    // Valid ONNX, but a robot's inputs are never empty and the kernels do not
+    // promise to handle zero-size operands: refuse it as unsupported.
+    if (s[i] == 0)
+      return Unsupported(cat("input '", name, "': shape ", s.to_string(),
+                             " has a zero-size dimension; SyNeT-RT runs non-empty inputs only"));
+    if (s[i] < 0 || s[i] > kMaxInputElements / n)
       return InvalidArgument(cat("input '", name, "': shape ", s.to_string(), " is empty or too large"));
     n *= s[i];
   }

@@ -82,17 +82,9 @@ bool fuse_at(Graph& g, size_t ci, std::vector<uint8_t>& remove) {
   fused.outputs[0] = cur;
   // The fused node sits where the last absorbed node was: the residual's
   // producer may come after the Conv in the original order.
-  const size_t last = static_cast<size_t>(absorbed.back());
-  for (int32_t a : absorbed) {
-    remove[static_cast<size_t>(a)] = 1;
-    g.nodes[static_cast<size_t>(a)].inputs.clear();
-    g.nodes[static_cast<size_t>(a)].outputs.clear();
-  }
-  remove[last] = 0;
-  g.nodes[last] = std::move(fused);
-  remove[ci] = 1;
-  g.nodes[ci].inputs.clear();
-  g.nodes[ci].outputs.clear();
+  const int32_t last = absorbed.back();
+  absorbed.push_back(static_cast<int32_t>(ci));
+  replace_matched(g, absorbed, last, std::move(fused), remove);
   return true;
 }
 

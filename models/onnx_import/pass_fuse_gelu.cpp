@@ -2,6 +2,7 @@
 //   Mul(Mul(x, Add(Erf(Div(x, 1.4142135)), 1)), 0.5)
 // We also accept Mul(x, 0.70710677) for the Div, either operand order of the
 // Adds/Muls, and the 0.5 applied to x first: Mul(Mul(x, 0.5), erf + 1).
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -87,15 +88,7 @@ bool fuse_at(Graph& g, size_t ei, std::vector<uint8_t>& remove) {
   gelu.op = OpType::kGelu;
   gelu.inputs = {x};
   gelu.outputs = {out};
-  int32_t last = 0;
-  for (int32_t n : chain) {
-    last = std::max(last, n);
-    remove[static_cast<size_t>(n)] = 1;
-    g.nodes[static_cast<size_t>(n)].inputs.clear();
-    g.nodes[static_cast<size_t>(n)].outputs.clear();
-  }
-  remove[static_cast<size_t>(last)] = 0;
-  g.nodes[static_cast<size_t>(last)] = std::move(gelu);
+  replace_matched(g, chain, *std::max_element(chain.begin(), chain.end()), std::move(gelu), remove);
   return true;
 }
 

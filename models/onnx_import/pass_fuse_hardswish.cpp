@@ -21,7 +21,7 @@ Status fuse_hardswish(Graph& g) {
     const int32_t x = hs.inputs[0];
     const int32_t k = u.sole_consumer(hs.outputs[0]);
     if (k < 0) continue;
-    Node& mul = g.nodes[static_cast<size_t>(k)];
+    const Node& mul = g.nodes[static_cast<size_t>(k)];
     if (mul.op != OpType::kMul || mul.inputs.size() != 2 || mul.outputs.size() != 1) continue;
     const bool pair = (mul.inputs[0] == x && mul.inputs[1] == hs.outputs[0]) ||
                       (mul.inputs[1] == x && mul.inputs[0] == hs.outputs[0]);
@@ -31,10 +31,7 @@ Status fuse_hardswish(Graph& g) {
     fused.op = OpType::kHardSwish;
     fused.inputs = {x};
     fused.outputs = mul.outputs;
-    mul = std::move(fused);
-    remove[i] = 1;
-    g.nodes[i].inputs.clear();
-    g.nodes[i].outputs.clear();
+    replace_matched(g, {static_cast<int32_t>(i), k}, k, std::move(fused), remove);
   }
   erase_nodes(g, remove);
   return {};

@@ -1,6 +1,7 @@
 // PyTorch (opset 13..16) exports nn.LayerNorm as
 //   m = ReduceMean(x, axes=[-1]); d = Sub(x, m); v = ReduceMean(Pow(d, 2), axes=[-1])
 //   y = Div(d, Sqrt(Add(v, eps))) [* gamma] [+ beta]
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -130,15 +131,7 @@ bool fuse_at(Graph& g, size_t ri, std::vector<uint8_t>& remove) {
   ln.outputs = {out};
   ln.set_attr_int("axis", -1);
   ln.set_attr_float("epsilon", static_cast<float>(eps));
-  int32_t last = 0;
-  for (int32_t n : chain) {
-    last = std::max(last, n);
-    remove[static_cast<size_t>(n)] = 1;
-    g.nodes[static_cast<size_t>(n)].inputs.clear();
-    g.nodes[static_cast<size_t>(n)].outputs.clear();
-  }
-  remove[static_cast<size_t>(last)] = 0;
-  g.nodes[static_cast<size_t>(last)] = std::move(ln);
+  replace_matched(g, chain, *std::max_element(chain.begin(), chain.end()), std::move(ln), remove);
   return true;
 }
 

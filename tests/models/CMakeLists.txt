@@ -63,4 +63,3 @@ gtest_discover_tests(synet_model_tests TEST_FILTER "Acceptance/*" DISCOVERY_TIME
 # npy_test.cpp lives in the unit-test binary (tests/runtime/) but needs the npy
 # library; tests/CMakeLists.txt does not link it, so it is added here.
 # TODO(lead): move into tests/CMakeLists.txt's target_link_libraries.
-target_link_libraries(synet_unit_tests PRIVATE synet_npy)

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <ostream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -112,6 +113,13 @@ void run_and_compare(const std::string& label, const std::string& onnx_path, con
               ms(t2 - t1));
   EXPECT_GE(c.cosine, kMinCosine);
   EXPECT_LE(c.max_abs, kMaxAbsPerRange * c.range);
+
+  // The planner's arena against the lower bound (most bytes live at once).
+  const ArenaPlan& plan = (*session)->arena_plan();
+  const double ratio = static_cast<double>(plan.arena_bytes) / static_cast<double>(plan.lower_bound_bytes);
+  std::printf("[ %s ] arena %zu bytes, lower bound %zu bytes, ratio %.3f\n", label.c_str(), plan.arena_bytes,
+              plan.lower_bound_bytes, ratio);
+  EXPECT_LE(ratio, 1.10);
 }
 
 TEST(BundledModel, LortTinyMatchesPyTorch) {
@@ -127,6 +135,9 @@ struct AcceptanceCase {
   std::string model;
   std::string opset;
 };
+
+// Keeps gtest (and ctest's listing) from printing the struct's raw bytes.
+void PrintTo(const AcceptanceCase& c, std::ostream* os) { *os << c.model << " opset " << c.opset; }
 
 std::vector<AcceptanceCase> acceptance_cases() {
   std::vector<AcceptanceCase> out;
@@ -144,6 +155,13 @@ TEST_P(AcceptanceModel, MatchesPyTorch) {
   const fs::path onnx = dir / (c.model + "_opset" + c.opset + ".onnx");
   const fs::path in = dir / (c.model + "_input.npy");
   const fs::path out = dir / (c.model + "_output.npy");
+  // CI sets SYNET_REQUIRE_ACCEPTANCE=1 so that a missing export fails
+  // instead of skipping.
+  const char* require = std::getenv("SYNET_REQUIRE_ACCEPTANCE");
+  const bool required = require != nullptr && std::string(require) == "1";
+  for (const fs::path& p : {onnx, in, out})
+    if (!fs::exists(p) && required)
+      FAIL() << p.string() << " not found and SYNET_REQUIRE_ACCEPTANCE=1";
   for (const fs::path& p : {onnx, in, out})
     if (!fs::exists(p))
       GTEST_SKIP() << p.string() << " not found; make the acceptance models with `ninja -C <build dir> "

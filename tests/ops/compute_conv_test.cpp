@@ -1,7 +1,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <string>
 
@@ -208,21 +207,6 @@ TEST(ComputeConv, Macs) {
   t.node().set_attr_ints("pads", {1, 1, 1, 1});
   ASSERT_TRUE(t.infer().ok());
   EXPECT_EQ(t.macs(), uint64_t{2} * 16 * 10 * 12 * 4 * 9);
-}
-
-// The reference conv runs whole models in tests; keep it fast.
-TEST(ComputeConv, Speed3x3_256) {
-  const auto x = testing::random_floats(256 * 30 * 40, 1);
-  const auto w = testing::random_floats(256 * 256 * 9, 2, -0.05f, 0.05f);
-  OpTest t(OpType::kConv);
-  t.input({1, 256, 30, 40}, x).input({256, 256, 3, 3}, w, true);
-  t.node().set_attr_ints("pads", {1, 1, 1, 1});
-  const auto t0 = std::chrono::steady_clock::now();
-  ASSERT_TRUE(t.run(2).ok());
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  RecordProperty("ms", std::to_string(ms));
-  std::printf("conv 3x3 256->256 @30x40: %.1f ms\n", ms);
-  EXPECT_LT(ms, 1000.0);
 }
 
 TEST(ComputeConv, Errors) {

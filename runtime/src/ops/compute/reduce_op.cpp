@@ -51,9 +51,7 @@ Expected<ReducePlan> plan_reduce(const NodeView& v) {
   const Shape& x = v.input(0)->shape;
   bool reduced[kMaxRank] = {};
   for (int64_t a : axes) {
-    SYNET_ASSIGN_OR_RETURN(int ax, normalize_axis(v, a, x.rank, "axis in 'axes'"));
-    if (reduced[ax]) return InvalidModel(cat(v.where(), "axis ", a, " appears twice in 'axes'"));
-    reduced[ax] = true;
+    SYNET_RETURN_IF_ERROR(mark_axis(v, a, x.rank, "axis in 'axes'", reduced).status());
   }
   ReducePlan plan;
   if (axes.empty()) {

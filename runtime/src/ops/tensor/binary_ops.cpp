@@ -85,7 +85,7 @@ Expected<std::unique_ptr<Kernel>> create_binary(const NodeView& v, const KernelC
 }  // namespace
 
 OpDef binary_def(OpType op) {
-  return OpDef{op, infer_binary, create_binary, numel_macs, /*inplace_ok=*/op != OpType::kEqual, /*is_view=*/false};
+  return OpDef{op, infer_binary, create_binary, output_numel_macs, /*inplace_ok=*/op != OpType::kEqual, /*is_view=*/false};
 }
 
 }  // namespace synet::tensor

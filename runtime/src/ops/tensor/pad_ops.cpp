@@ -49,9 +49,7 @@ Expected<PadSpec> compute_pad(const NodeView& v) {
   std::array<bool, kMaxRank> seen{};
   const size_t n = axes.size();
   for (size_t i = 0; i < n; ++i) {
-    SYNET_ASSIGN_OR_RETURN(int a, normalize_axis(v, axes[i], rank, cat("axes[", i, "]")));
-    if (seen[static_cast<size_t>(a)]) return InvalidModel(cat(v.where(), "axis ", axes[i], " appears twice in 'axes'"));
-    seen[static_cast<size_t>(a)] = true;
+    SYNET_ASSIGN_OR_RETURN(int a, mark_axis(v, axes[i], rank, cat("axes[", i, "]"), seen));
     constexpr int64_t kMaxPad = int64_t{1} << 40;
     if (pads[i] > kMaxPad || pads[i] < -kMaxPad || pads[i + n] > kMaxPad || pads[i + n] < -kMaxPad)
       return InvalidModel(cat(v.where(), "pads for axis ", a, " (", pads[i], ", ", pads[i + n], ") are too large"));

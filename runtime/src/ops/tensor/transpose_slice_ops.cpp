@@ -136,9 +136,7 @@ Expected<SliceSpec> compute_slice(const NodeView& v) {
   std::array<bool, kMaxRank> seen{};
   for (size_t i = 0; i < n; ++i) {
     const int64_t raw_axis = has_axes ? axes[i] : static_cast<int64_t>(i);
-    SYNET_ASSIGN_OR_RETURN(int axis, normalize_axis(v, raw_axis, rank, cat("axes[", i, "]")));
-    if (seen[static_cast<size_t>(axis)]) return InvalidModel(cat(v.where(), "axis ", raw_axis, " appears twice in 'axes'"));
-    seen[static_cast<size_t>(axis)] = true;
+    SYNET_ASSIGN_OR_RETURN(int axis, mark_axis(v, raw_axis, rank, cat("axes[", i, "]"), seen));
     int64_t step = has_steps ? steps[i] : 1;
     if (step == 0) return InvalidModel(cat(v.where(), "steps[", i, "] is 0; steps must be non-zero"));
     const int64_t dim = in[axis];

@@ -163,7 +163,7 @@ Expected<std::unique_ptr<Kernel>> create_clip(const NodeView& v, const KernelCon
 
 }  // namespace
 
-OpDef unary_def(OpType op) { return OpDef{op, infer_unary, create_unary, numel_macs, true, false}; }
-OpDef clip_def() { return OpDef{OpType::kClip, infer_clip, create_clip, numel_macs, true, false}; }
+OpDef unary_def(OpType op) { return OpDef{op, infer_unary, create_unary, output_numel_macs, true, false}; }
+OpDef clip_def() { return OpDef{OpType::kClip, infer_clip, create_clip, output_numel_macs, true, false}; }
 
 }  // namespace synet::tensor

@@ -61,12 +61,12 @@ Status infer_reshape(const NodeView& v) {
     return InvalidModel(cat(v.where(), "with allowzero=1 the shape input cannot contain both 0 and -1"));
   // Validate the explicit dims before multiplying them.
   for (size_t i = 0; i < dims.size(); ++i)
-    if (static_cast<int>(i) != infer_at && dims[i] > (int64_t{1} << 40))
+    if (static_cast<int>(i) != infer_at && dims[i] > kMaxElems)
       return InvalidModel(cat(v.where(), "shape input dimension ", dims[i], " at index ", i, " is too large"));
   for (size_t i = 0; i < dims.size(); ++i) {
     if (static_cast<int>(i) == infer_at) continue;
     known *= dims[i];
-    if (known > (int64_t{1} << 40)) return InvalidModel(cat(v.where(), "target shape is too large"));
+    if (known > kMaxElems) return InvalidModel(cat(v.where(), "target shape is too large"));
   }
   const int64_t numel = in.numel();
   if (infer_at >= 0) {
@@ -125,11 +125,9 @@ Status infer_squeeze(const NodeView& v) {
     for (int d = 0; d < in.rank; ++d) drop[static_cast<size_t>(d)] = in[d] == 1;
   }
   for (size_t i = 0; i < axes.size(); ++i) {
-    SYNET_ASSIGN_OR_RETURN(int a, normalize_axis(v, axes[i], in.rank, cat("axes[", i, "]")));
-    if (drop[static_cast<size_t>(a)]) return InvalidModel(cat(v.where(), "axis ", axes[i], " appears twice in 'axes'"));
+    SYNET_ASSIGN_OR_RETURN(int a, mark_axis(v, axes[i], in.rank, cat("axes[", i, "]"), drop));
     if (in[a] != 1)
       return InvalidModel(cat(v.where(), "cannot squeeze axis ", axes[i], ": its dimension is ", in[a], ", not 1"));
-    drop[static_cast<size_t>(a)] = true;
   }
   Shape out;
   for (int d = 0; d < in.rank; ++d)
@@ -151,9 +149,7 @@ Status infer_unsqueeze(const NodeView& v) {
     return Unsupported(cat(v.where(), "output rank ", out_rank, " exceeds the maximum of ", kMaxRank));
   std::array<bool, kMaxRank> added{};
   for (size_t i = 0; i < axes.size(); ++i) {
-    SYNET_ASSIGN_OR_RETURN(int a, normalize_axis(v, axes[i], static_cast<int>(out_rank), cat("axes[", i, "]")));
-    if (added[static_cast<size_t>(a)]) return InvalidModel(cat(v.where(), "axis ", axes[i], " appears twice in 'axes'"));
-    added[static_cast<size_t>(a)] = true;
+    SYNET_RETURN_IF_ERROR(mark_axis(v, axes[i], static_cast<int>(out_rank), cat("axes[", i, "]"), added).status());
   }
   Shape out;
   out.rank = static_cast<int>(out_rank);
