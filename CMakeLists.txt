@@ -24,7 +24,8 @@ find_package(Threads REQUIRED)
 # ---- on-board core: runtime + reference kernels (no protobuf, no OpenCV) ----
 file(GLOB_RECURSE SYNET_RUNTIME_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/runtime/src/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/ref/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/ref/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/common/*.cpp)
 list(FILTER SYNET_RUNTIME_SOURCES EXCLUDE REGEX ".*/deploy_writer\\.cpp$")
 add_library(synet_runtime STATIC ${SYNET_RUNTIME_SOURCES})
 target_include_directories(synet_runtime
@@ -36,6 +37,24 @@ target_include_directories(synet_internal INTERFACE
   ${CMAKE_CURRENT_SOURCE_DIR}/runtime/src ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_link_libraries(synet_runtime PUBLIC Threads::Threads)
 synet_set_warnings(synet_runtime)
+
+# ---- optimized kernel sets: one folder per ISA, each compiled with its own
+# flags and nothing else; the CPU is checked at run time before any is called.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  file(GLOB SYNET_AVX2_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/avx2/*.cpp)
+  file(GLOB SYNET_AVX512_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/avx512/*.cpp)
+  set_source_files_properties(${SYNET_AVX2_SOURCES} PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
+  set_source_files_properties(${SYNET_AVX512_SOURCES} PROPERTIES
+    COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512vnni;-mavx2;-mfma;-mf16c")
+  target_sources(synet_runtime PRIVATE ${SYNET_AVX2_SOURCES} ${SYNET_AVX512_SOURCES})
+  target_compile_definitions(synet_runtime PUBLIC SYNET_HAVE_X86_KERNELS=1)
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
+  file(GLOB SYNET_NEON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/neon/*.cpp)
+  file(GLOB SYNET_NEONDOT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/neondot/*.cpp)
+  set_source_files_properties(${SYNET_NEONDOT_SOURCES} PROPERTIES COMPILE_OPTIONS "-march=armv8.2-a+dotprod")
+  target_sources(synet_runtime PRIVATE ${SYNET_NEON_SOURCES} ${SYNET_NEONDOT_SOURCES})
+  target_compile_definitions(synet_runtime PUBLIC SYNET_HAVE_NEON_KERNELS=1)
+endif()
 
 # ---- deploy-file writer (offline, dependency-free) ----
 add_library(synet_deploy_writer STATIC runtime/src/deploy/deploy_writer.cpp)
@@ -64,6 +83,19 @@ if(SYNET_BUILD_TOOLS)
   add_executable(synet ${SYNET_APP_SOURCES})
   target_link_libraries(synet PRIVATE synet_runtime synet_internal synet_onnx_import synet_npy)
   synet_set_warnings(synet)
+  # OpenCV DNN is only a peer for `synet bench --compare`; the runtime never links it.
+  option(SYNET_WITH_OPENCV "Link OpenCV DNN into the synet CLI for bench --compare" ON)
+  if(SYNET_WITH_OPENCV)
+    find_package(OpenCV QUIET COMPONENTS core dnn)
+    if(OpenCV_FOUND)
+      target_compile_definitions(synet PRIVATE SYNET_HAVE_OPENCV=1)
+      target_include_directories(synet SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+      target_link_libraries(synet PRIVATE ${OpenCV_LIBS})
+      message(STATUS "synet bench --compare: OpenCV ${OpenCV_VERSION} DNN enabled")
+    else()
+      message(STATUS "synet bench --compare: OpenCV not found; OpenCV DNN comparison disabled")
+    endif()
+  endif()
 endif()
 
 if(SYNET_BUILD_TESTS)
@@ -73,4 +105,10 @@ endif()
 
 if(SYNET_FUZZ)
   add_subdirectory(tests/fuzz)
+endif()
+
+# Kernel microbenchmarks need Google Benchmark; skip them where it is absent.
+find_package(benchmark QUIET)
+if(benchmark_FOUND AND NOT SYNET_FUZZ)
+  add_subdirectory(bench)
 endif()

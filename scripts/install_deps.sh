@@ -7,7 +7,7 @@ set -euo pipefail
 pkgs=(build-essential cmake ninja-build ccache pkg-config libgtest-dev libgmock-dev libbenchmark-dev
       libonnx-dev libprotobuf-dev protobuf-compiler)
 if [[ "${1:-}" == "--test" ]]; then
-  pkgs+=(python3-numpy python3-torch python3-torchvision python3-onnx clang libclang-rt-14-dev)
+  pkgs+=(python3-numpy python3-torch python3-torchvision python3-onnx clang libclang-rt-14-dev libopencv-dev)
 fi
 missing=()
 for p in "${pkgs[@]}"; do

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Quick start, part 2: install what is missing and run the whole test suite.
 #   1. Release build (warnings as errors), acceptance models exported by PyTorch
-#      (cached, see SYNET_CACHE_DIR), ONNX node tests generated (cached).
+#      and ONNX node tests generated (both cached in the build tree).
 #   2. The unit and CLI suites again under ASan + UBSan.
-#   3. A bounded libFuzzer run of the deploy-file loader (clang).
+#   3. A bounded libFuzzer run of the deploy-file loader (clang), and the aarch64
+#      cross build's unit tests under qemu-aarch64.
 #   4. The full ctest run of the Release build — its summary is the last output.
 # SYNET_QUICK=1 skips 2 and 3.
 set -euo pipefail
@@ -11,7 +12,6 @@ cd "$(dirname "$0")/.."
 root=$PWD
 scripts/install_deps.sh --test
 jobs=$(nproc)
-export SYNET_CACHE_DIR=${SYNET_CACHE_DIR:-${XDG_CACHE_HOME:-$HOME/.cache}/synet-rt}
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 
@@ -21,7 +21,7 @@ step "Release build"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSYNET_WERROR=ON "${launcher[@]}" >/dev/null
 cmake --build build -j "$jobs"
 
-step "acceptance models and reference outputs (PyTorch; cached in $SYNET_CACHE_DIR)"
+step "acceptance models and reference outputs (PyTorch; cached in build/acceptance)"
 cmake --build build --target acceptance_models
 step "ONNX backend node tests (generated once; cached)"
 cmake --build build --target onnx_node_data
@@ -36,6 +36,9 @@ if [[ "${SYNET_QUICK:-0}" != 1 ]]; then
 
   step "libFuzzer: deploy-file loader, bounded run"
   scripts/run_fuzz.sh "${SYNET_FUZZ_SECONDS:-60}"
+
+  step "aarch64 cross build: unit and kernel tests under qemu (NEON with and without dotprod)"
+  scripts/test_aarch64.sh
 fi
 
 step "full test suite (Release)"

@@ -1,14 +1,18 @@
-// Latency distribution of repeated runs. The FP32-kernel issue extends this
-// with --profile and --compare; this is the core measurement loop.
-#include <sys/resource.h>
-
+// `synet bench`: latency distribution of repeated runs, optionally with a
+// per-op profile (--profile), a Chrome trace (--trace), machine-readable
+// output (--json) and a comparison against OpenCV DNN and ONNX Runtime
+// (--compare). The pieces live in bench_*.cpp; this file is the flow.
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <random>
+#include <string>
+#include <vector>
 
+#include "bench_compare.h"
+#include "bench_inputs.h"
+#include "bench_profile.h"
+#include "bench_stats.h"
+#include "bench_trace.h"
 #include "cli.h"
 #include "commands.h"
 #include "model_source.h"
@@ -17,29 +21,48 @@ namespace synet::cli {
 
 namespace {
 
-// Inputs get deterministic pseudo-random values in [0, 1) (floats) or 0.
-void fill_inputs(Session& session, const Model& model) {
-  std::mt19937 rng(12345);
-  std::uniform_real_distribution<float> dist(0.f, 1.f);
-  for (const auto& in : model.inputs()) {
-    auto view = session.input(in.name);
-    if (!view.ok()) continue;
-    if (view->dtype == DType::kFloat32) {
-      float* p = view->data<float>();
-      for (int64_t i = 0; i < view->numel(); ++i) p[i] = dist(rng);
-    } else {
-      std::memset(view->ptr, 0, view->nbytes());
-    }
-  }
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-double percentile(const std::vector<double>& sorted, double p) {
-  if (sorted.empty()) return 0;
-  double idx = p / 100.0 * static_cast<double>(sorted.size() - 1);
-  auto lo = static_cast<size_t>(std::floor(idx));
-  size_t hi = std::min(sorted.size() - 1, lo + 1);
-  double frac = idx - static_cast<double>(lo);
-  return sorted[lo] * (1 - frac) + sorted[hi] * frac;
+bool timed_runs(Session& session, long long runs, std::vector<double>* ms, std::string* error) {
+  ms->reserve(static_cast<size_t>(runs));
+  for (long long i = 0; i < runs; ++i) {
+    auto t0 = std::chrono::steady_clock::now();
+    Status st = session.run();
+    auto t1 = std::chrono::steady_clock::now();
+    if (!st.ok()) {
+      *error = st.to_string();
+      return false;
+    }
+    ms->push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+  }
+  return true;
+}
+
+// Profiled runs come after the timed ones so that the clock reads around
+// every node never touch the reported latencies. Returns node times per run
+// and the index of the run with the median total (the one traced).
+bool profiled_runs(Session& session, long long runs, std::vector<std::vector<int64_t>>* times, size_t* median_run,
+                   std::string* error) {
+  session.set_profiling(true);
+  std::vector<std::pair<int64_t, size_t>> totals;
+  for (long long r = 0; r < runs; ++r) {
+    if (Status st = session.run(); !st.ok()) {
+      session.set_profiling(false);
+      *error = st.to_string();
+      return false;
+    }
+    auto t = session.node_times_ns();
+    times->emplace_back(t.begin(), t.end());
+    int64_t total = 0;
+    for (int64_t v : t) total += v;
+    totals.emplace_back(total, static_cast<size_t>(r));
+  }
+  session.set_profiling(false);
+  std::sort(totals.begin(), totals.end());
+  *median_run = totals[totals.size() / 2].second;
+  return true;
 }
 
 }  // namespace
@@ -48,8 +71,19 @@ int cmd_bench(int argc, char** argv) {
   const std::vector<FlagSpec> flags = {
       {"--runs", "-n", true, false, "timed runs (default 20)"},
       {"--warmup", "", true, false, "untimed runs first (default 3)"},
-      {"--threads", "-t", true, false, "worker threads (default 1)"},
+      {"--threads", "-t", true, false, "worker threads (default 1); also OpenCV's and ORT's with --compare"},
       {"--shape", "", true, true, "NAME:1x3x240x320 for an .onnx model with symbolic input dims"},
+      {"--isa", "", true, false, "kernel set: scalar|avx2|avx512|neon (default: the best here, or $SYNET_ISA)"},
+      {"--input", "-i", true, true, "NAME=FILE.npy input data (default: fixed pseudo-random values)"},
+      {"--json", "", false, false, "print one JSON object with every number instead of text"},
+      {"--profile", "", false, false, "per-op table (time, share, MACs, GFLOP/s) and per-op-type totals"},
+      {"--profile-runs", "", true, false, "profiled runs averaged by --profile (default 10)"},
+      {"--trace", "", true, false, "FILE.json: Chrome trace (chrome://tracing, Perfetto) of a profiled run"},
+      {"--compare", "", false, false, "also time OpenCV DNN and ONNX Runtime on the same ONNX model"},
+      {"--onnx", "", true, false, "the ONNX model for --compare when MODEL is a .synet file"},
+      {"--block", "", true, false, "runs per framework per round with --compare (default 5)"},
+      {"--node", "", true, false, "node executable for the ONNX Runtime script (default: node on PATH)"},
+      {"--ort-script", "", true, false, "path of bench/ort/ort_bench.mjs (default: found near the binary)"},
   };
   ParsedArgs args;
   std::string err;
@@ -58,9 +92,10 @@ int cmd_bench(int argc, char** argv) {
     return 2;
   }
   if (args.has("--help")) {
-    std::printf("usage: synet bench MODEL(.synet|.onnx) [--runs N] [--threads T]\n\n"
-                "Warm-up, then N timed runs on fixed pseudo-random inputs: min/p50/p90/p99/max, mean +- sd,\n"
-                "FPS, arena bytes, weight bytes, peak RSS.\n\n%s",
+    std::printf("usage: synet bench MODEL(.synet|.onnx) [--runs N] [--threads T] [--profile] [--compare] [--json]\n\n"
+                "Warm-up, then N timed runs: min/p50/p90/p99/max, mean +- sd, FPS, arena bytes, weight bytes,\n"
+                "peak RSS. --compare runs OpenCV DNN (in process) and ONNX Runtime (node, bench/ort; install with\n"
+                "scripts/install_bench_deps.sh) on the same inputs, in interleaved blocks, and prints the ratios.\n\n%s",
                 format_flags(flags).c_str());
     return 0;
   }
@@ -68,60 +103,118 @@ int cmd_bench(int argc, char** argv) {
     std::fprintf(stderr, "synet bench: need exactly one model file (see --help)\n");
     return 2;
   }
-  long long runs = 20, warmup = 3, threads = 1;
+  long long runs = 20, warmup = 3, threads = 1, profile_runs = 10, block = 5;
   if ((args.has("--runs") && !parse_int(args.get("--runs"), 1, 1000000, &runs)) ||
       (args.has("--warmup") && !parse_int(args.get("--warmup"), 0, 1000000, &warmup)) ||
-      (args.has("--threads") && !parse_int(args.get("--threads"), 1, 256, &threads))) {
-    std::fprintf(stderr, "synet bench: --runs, --warmup and --threads take positive integers\n");
+      (args.has("--threads") && !parse_int(args.get("--threads"), 1, 256, &threads)) ||
+      (args.has("--profile-runs") && !parse_int(args.get("--profile-runs"), 1, 1000000, &profile_runs)) ||
+      (args.has("--block") && !parse_int(args.get("--block"), 1, 1000000, &block))) {
+    std::fprintf(stderr, "synet bench: --runs, --warmup, --threads, --profile-runs and --block take positive integers\n");
     return 2;
   }
-  auto model = load_model_any(args.positional[0], args.all("--shape"));
+  const std::string model_path = args.positional[0];
+  const bool json = args.has("--json");
+  const bool compare = args.has("--compare");
+  const bool profile = args.has("--profile") || args.has("--trace");
+  std::string onnx_path = args.get("--onnx");
+  if (compare && onnx_path.empty()) {
+    if (!ends_with(model_path, ".onnx")) {
+      std::fprintf(stderr, "synet bench: --compare on a .synet file needs --onnx PATH (the model it came from)\n");
+      return 2;
+    }
+    onnx_path = model_path;
+  }
+
+  auto model = load_model_any(model_path, args.all("--shape"));
   if (!model.ok()) {
     std::fprintf(stderr, "synet bench: %s\n", model.status().to_string().c_str());
     return 1;
   }
   SessionOptions opt;
   opt.num_threads = static_cast<int>(threads);
-  auto session = Session::create(*model, opt);
-  if (!session.ok()) {
-    std::fprintf(stderr, "synet bench: %s\n", session.status().to_string().c_str());
+  opt.isa = args.get("--isa");
+  auto session_or = Session::create(*model, opt);
+  if (!session_or.ok()) {
+    std::fprintf(stderr, "synet bench: %s\n", session_or.status().to_string().c_str());
     return 1;
   }
-  fill_inputs(**session, **model);
+  Session& session = **session_or;
+  if (!fill_inputs(session, **model, args.all("--input"), &err)) {
+    std::fprintf(stderr, "synet bench: %s\n", err.c_str());
+    return 2;
+  }
   for (long long i = 0; i < warmup; ++i) {
-    if (Status st = (*session)->run(); !st.ok()) {
+    if (Status st = session.run(); !st.ok()) {
       std::fprintf(stderr, "synet bench: %s\n", st.to_string().c_str());
       return 1;
     }
   }
+  // Before --compare loads OpenCV and its model into this process.
+  const long long rss_kb = peak_rss_kb();
+
   std::vector<double> ms;
-  ms.reserve(static_cast<size_t>(runs));
-  for (long long i = 0; i < runs; ++i) {
-    auto t0 = std::chrono::steady_clock::now();
-    Status st = (*session)->run();
-    auto t1 = std::chrono::steady_clock::now();
-    if (!st.ok()) {
-      std::fprintf(stderr, "synet bench: %s\n", st.to_string().c_str());
+  std::vector<FrameworkResult> cmp;
+  if (compare) {
+    CompareOptions co;
+    co.onnx_path = onnx_path;
+    co.threads = static_cast<int>(threads);
+    co.runs = runs;
+    co.warmup = warmup;
+    co.block = static_cast<int>(block);
+    co.node = args.get("--node", "node");
+    co.ort_script = args.get("--ort-script");
+    if (!run_compare(session, **model, co, &cmp, &err)) {
+      std::fprintf(stderr, "synet bench: %s\n", err.c_str());
       return 1;
     }
-    ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    ms = cmp[0].ms;
+  } else if (!timed_runs(session, runs, &ms, &err)) {
+    std::fprintf(stderr, "synet bench: %s\n", err.c_str());
+    return 1;
   }
-  double mean = 0;
-  for (double v : ms) mean += v;
-  mean /= static_cast<double>(ms.size());
-  double var = 0;
-  for (double v : ms) var += (v - mean) * (v - mean);
-  double sd = ms.size() > 1 ? std::sqrt(var / static_cast<double>(ms.size() - 1)) : 0.0;
-  std::sort(ms.begin(), ms.end());
-  struct rusage ru {};
-  getrusage(RUSAGE_SELF, &ru);
-  std::printf("model      %s\n", args.positional[0].c_str());
-  std::printf("threads    %lld, runs %lld (+%lld warm-up), kernels: reference\n", threads, runs, warmup);
-  std::printf("latency ms min %.3f  p50 %.3f  p90 %.3f  p99 %.3f  max %.3f\n", ms.front(), percentile(ms, 50),
-              percentile(ms, 90), percentile(ms, 99), ms.back());
-  std::printf("mean ms    %.3f +- %.3f   FPS %.2f\n", mean, sd, 1000.0 / mean);
-  std::printf("arena      %zu bytes, weights %zu bytes, peak RSS %ld kB\n", (*session)->arena_plan().arena_bytes,
-              (*model)->weight_bytes(), ru.ru_maxrss);
+  const LatencyStats stats = compute_stats(ms);
+
+  Profile prof;
+  if (profile) {
+    std::vector<std::vector<int64_t>> times;
+    size_t median_run = 0;
+    if (!profiled_runs(session, profile_runs, &times, &median_run, &err)) {
+      std::fprintf(stderr, "synet bench: %s\n", err.c_str());
+      return 1;
+    }
+    prof = make_profile((*model)->graph(), times);
+    if (args.has("--trace") && !write_chrome_trace(args.get("--trace"), prof.labels, times[median_run], model_path,
+                                                   static_cast<int>(threads), &err)) {
+      std::fprintf(stderr, "synet bench: %s\n", err.c_str());
+      return 1;
+    }
+  }
+
+  const size_t arena = session.arena_plan().arena_bytes;
+  const size_t weights = (*model)->weight_bytes();
+  if (json) {
+    std::string s = "{\"model\":" + json_string(model_path) + ",\"threads\":" + std::to_string(threads) +
+                    ",\"isa\":" + json_string(session.isa()) +
+                    ",\"runs\":" + std::to_string(runs) + ",\"warmup\":" + std::to_string(warmup) +
+                    ",\"latency\":" + stats_json(stats) + ",\"arena_bytes\":" + std::to_string(arena) +
+                    ",\"weight_bytes\":" + std::to_string(weights) + ",\"peak_rss_kb\":" + std::to_string(rss_kb);
+    if (profile) s += ",\"profile\":" + profile_json(prof);
+    if (args.has("--trace")) s += ",\"trace\":" + json_string(args.get("--trace"));
+    if (compare) s += ",\"compare\":" + compare_json(cmp);
+    std::printf("%s}\n", s.c_str());
+    return 0;
+  }
+  std::printf("model      %s\n", model_path.c_str());
+  std::printf("threads    %lld, runs %lld (+%lld warm-up), kernels %s%s\n", threads, runs, warmup, session.isa(),
+              compare ? ", interleaved with the comparison" : "");
+  std::printf("latency ms min %.3f  p50 %.3f  p90 %.3f  p99 %.3f  max %.3f\n", stats.min_ms, stats.p50_ms,
+              stats.p90_ms, stats.p99_ms, stats.max_ms);
+  std::printf("mean ms    %.3f +- %.3f   FPS %.2f\n", stats.mean_ms, stats.sd_ms, stats.fps);
+  std::printf("arena      %zu bytes, weights %zu bytes, peak RSS %lld kB\n", arena, weights, rss_kb);
+  if (profile) print_profile(prof, stdout);
+  if (args.has("--trace")) std::printf("\ntrace      %s (open in chrome://tracing or ui.perfetto.dev)\n",
+                                       args.get("--trace").c_str());
+  if (compare) print_compare(cmp, stdout);
   return 0;
 }
 

@@ -38,7 +38,8 @@ Expected<Graph> import_model(std::span<const std::byte> bytes, const ImportOptio
   SYNET_ASSIGN_OR_RETURN(int64_t opset, check_onnx_header(*model));
   SYNET_ASSIGN_OR_RETURN(BuiltGraph built, build_graph(*model, opset, options, base_dir));
   Graph& g = built.graph;
-  SYNET_RETURN_IF_ERROR(resolve_shapes_and_fold(g));
+  // Op semantics differ between opsets, so every op error says which one.
+  SYNET_RETURN_IF_ERROR(resolve_shapes_and_fold(g).with_context(cat("(ONNX opset ", opset, ") ")));
   SYNET_RETURN_IF_ERROR(check_declared_outputs(built, options));
   SYNET_RETURN_IF_ERROR(remove_identity(g));
   if (options.fold_batchnorm) SYNET_RETURN_IF_ERROR(fold_batchnorm(g));

@@ -3,11 +3,13 @@
 // nodes in order with precomputed argument tables: no allocation, no lookup.
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 
 #include "memory_planner.h"
 #include "model_impl.h"
 #include "ops/op_def.h"
+#include "platform/cpu_features.h"
 #include "str_cat.h"
 #include "thread_pool.h"
 
@@ -28,6 +30,7 @@ struct Session::Impl {
   std::vector<void*> scratch;
   std::unique_ptr<ThreadPool> pool;
   bool profiling = false;
+  IsaLevel isa = IsaLevel::kScalar;
   std::vector<int64_t> node_times_ns;
 
   const Graph& graph() const { return model->graph(); }
@@ -76,11 +79,27 @@ struct Prepared {
   MemoryPlan plan;
 };
 
-Expected<Prepared> prepare(const Model& model, int num_threads) {
+// The kernel set: the caller's choice, else $SYNET_ISA, else the best the CPU
+// supports. Forcing a set the CPU lacks is an error, not a SIGILL later.
+Expected<IsaLevel> session_isa(const std::string& requested) {
+  const char* env = std::getenv("SYNET_ISA");
+  IsaLevel isa = IsaLevel::kScalar;
+  std::string error;
+  if (resolve_isa(requested, env, cpu_features(), &isa, &error)) return isa;
+  // A known name the CPU cannot run is a hardware limit; anything else a typo.
+  const std::string_view name = !requested.empty() ? std::string_view(requested) : std::string_view(env ? env : "");
+  IsaLevel parsed;
+  return Status(isa_from_name(name, &parsed) ? StatusCode::kUnsupportedHardware : StatusCode::kInvalidArgument,
+                error);
+}
+
+Expected<Prepared> prepare(const Model& model, int num_threads, IsaLevel isa) {
   const Graph& g = model.graph();
   Prepared p;
   KernelConfig config;
   config.num_threads = num_threads;
+  config.isa = isa;
+  config.cpu = &cpu_features();
   std::vector<size_t> scratch;
   std::vector<const TensorInfo*> ins;
   std::vector<TensorInfo*> outs;
@@ -109,7 +128,8 @@ ArenaPlan summarize(const MemoryPlan& plan) {
 }  // namespace
 
 Expected<ArenaPlan> Session::plan_arena(const Model& model) {
-  SYNET_ASSIGN_OR_RETURN(Prepared p, prepare(model, 1));
+  SYNET_ASSIGN_OR_RETURN(IsaLevel isa, session_isa(""));
+  SYNET_ASSIGN_OR_RETURN(Prepared p, prepare(model, 1, isa));
   return summarize(p.plan);
 }
 
@@ -119,7 +139,8 @@ Expected<std::unique_ptr<Session>> Session::create(std::shared_ptr<const Model> 
     return InvalidArgument(cat("num_threads must be in [1, 256], got ", options.num_threads));
   auto impl = std::make_unique<Impl>();
   impl->model = std::move(model);
-  SYNET_ASSIGN_OR_RETURN(Prepared p, prepare(*impl->model, options.num_threads));
+  SYNET_ASSIGN_OR_RETURN(impl->isa, session_isa(options.isa));
+  SYNET_ASSIGN_OR_RETURN(Prepared p, prepare(*impl->model, options.num_threads, impl->isa));
   impl->kernels = std::move(p.kernels);
   impl->plan = std::move(p.plan);
   impl->summary = summarize(impl->plan);
@@ -231,6 +252,7 @@ Status Session::run() {
 const Model& Session::model() const { return *impl_->model; }
 const ArenaPlan& Session::arena_plan() const { return impl_->summary; }
 int Session::num_threads() const { return impl_->pool->num_threads(); }
+const char* Session::isa() const { return isa_name(impl_->isa); }
 std::span<const int64_t> Session::node_times_ns() const { return impl_->node_times_ns; }
 void Session::set_profiling(bool enabled) { impl_->profiling = enabled; }
 

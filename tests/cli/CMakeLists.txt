@@ -35,3 +35,7 @@ add_test(NAME cli_inspect_corrupt COMMAND sh -c "head -c 1000 ${CMAKE_BINARY_DIR
 set_tests_properties(cli_inspect_corrupt PROPERTIES FIXTURES_REQUIRED bundled_synet)
 set_tests_properties(cli_help cli_help_each cli_unknown_command cli_convert_bundled cli_inspect_bundled
   cli_infer_bundled_synet cli_infer_bundled_onnx cli_infer_wrong_input cli_infer_missing_input cli_inspect_corrupt PROPERTIES LABELS cli)
+# `synet bench`: --json / --profile / --trace output shape, --compare without the other frameworks.
+add_test(NAME cli_bench_outputs COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/bench_test.sh $<TARGET_FILE:synet>
+  ${BUNDLED}/lort_tiny.onnx ${CMAKE_BINARY_DIR}/cli_bench)
+set_tests_properties(cli_bench_outputs PROPERTIES LABELS cli)

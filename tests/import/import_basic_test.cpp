@@ -119,6 +119,22 @@ TEST(ImportBasic, AllUnsupportedOpsAreReportedTogether) {
   EXPECT_TRUE(has(g.status(), "FusedThing")) << g.status().message();
 }
 
+TEST(ImportBasic, UnknownAttributeNamesNodeOpAttributeAndOpset) {
+  OnnxBuilder b(17);
+  b.input("x", {1, 4});
+  auto* relu = b.node("Relu", {"x"}, {"y"}, "my_relu");
+  auto* a = relu->add_attribute();
+  a->set_name("foo");
+  a->set_type(onnx::AttributeProto::INT);
+  a->set_i(3);
+  b.output("y");
+  auto g = b.import();
+  ASSERT_FALSE(g.ok());
+  EXPECT_EQ(g.status().code(), StatusCode::kUnsupported);
+  for (const char* part : {"my_relu", "Relu", "'foo'", "opset 17"})
+    EXPECT_TRUE(has(g.status(), part)) << part << " missing from: " << g.status().message();
+}
+
 TEST(ImportBasic, UnsupportedInitializerDtypeNamesInitializer) {
   OnnxBuilder b;
   b.input("x", {2});

@@ -20,6 +20,7 @@
 
 #include "graph.h"
 #include "npy.h"
+#include "platform/cpu_features.h"
 #include "onnx_import.h"
 #include "synet/synet.h"
 
@@ -62,29 +63,28 @@ Comparison compare(const float* got, const float* want, size_t n) {
   return c;
 }
 
-// Imports `onnx_path`, runs it on input_npy and checks the result against output_npy.
-void run_and_compare(const std::string& label, const std::string& onnx_path, const std::string& input_npy,
-                     const std::string& output_npy) {
+// Runs `model` with one kernel set (`isa`, "" = the best for this CPU) and
+// checks the result against PyTorch's output.
+void check_kernel_set(const std::string& model_label, const std::shared_ptr<const Model>& model,
+                      const std::string& isa, const std::string& input_npy, const std::string& output_npy,
+                      std::chrono::steady_clock::time_point t0) {
   using clock = std::chrono::steady_clock;
-  const auto t0 = clock::now();
-  auto graph = import_onnx_file(onnx_path, ImportOptions{});
-  ASSERT_TRUE(graph.ok()) << graph.status().to_string();
-  auto model = Model::from_graph(std::move(*graph));
-  ASSERT_TRUE(model.ok()) << model.status().to_string();
   SessionOptions opt;
   opt.num_threads = 2;
-  auto session = Session::create(*model, opt);
+  opt.isa = isa;
+  auto session = Session::create(model, opt);
   ASSERT_TRUE(session.ok()) << session.status().to_string();
   const auto t1 = clock::now();
+  const std::string label = model_label + " [" + (*session)->isa() + "]";
 
   auto input = read_npy(input_npy);
   ASSERT_TRUE(input.ok()) << input.status().to_string();
   auto expected = read_npy(output_npy);
   ASSERT_TRUE(expected.ok()) << expected.status().to_string();
-  ASSERT_EQ((*model)->inputs().size(), 1u);
-  ASSERT_EQ((*model)->outputs().size(), 1u);
-  const TensorDesc& in_desc = (*model)->inputs()[0];
-  const TensorDesc& out_desc = (*model)->outputs()[0];
+  ASSERT_EQ(model->inputs().size(), 1u);
+  ASSERT_EQ(model->outputs().size(), 1u);
+  const TensorDesc& in_desc = model->inputs()[0];
+  const TensorDesc& out_desc = model->outputs()[0];
 
   auto in_view = (*session)->input(in_desc.name);
   ASSERT_TRUE(in_view.ok()) << in_view.status().to_string();
@@ -120,6 +120,22 @@ void run_and_compare(const std::string& label, const std::string& onnx_path, con
   std::printf("[ %s ] arena %zu bytes, lower bound %zu bytes, ratio %.3f\n", label.c_str(), plan.arena_bytes,
               plan.lower_bound_bytes, ratio);
   EXPECT_LE(ratio, 1.10);
+}
+
+// Imports `onnx_path`, runs it on input_npy and checks the result against output_npy.
+void run_and_compare(const std::string& label, const std::string& onnx_path, const std::string& input_npy,
+                     const std::string& output_npy) {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  auto graph = import_onnx_file(onnx_path, ImportOptions{});
+  ASSERT_TRUE(graph.ok()) << graph.status().to_string();
+  auto model = Model::from_graph(std::move(*graph));
+  ASSERT_TRUE(model.ok()) << model.status().to_string();
+  // The reference kernels first (the conformance bar), then the fast kernels
+  // this CPU picks by default, which may differ by rounding only.
+  check_kernel_set(label, *model, "scalar", input_npy, output_npy, t0);
+  if (std::string(isa_name(best_isa(cpu_features()))) != "scalar")
+    check_kernel_set(label, *model, "", input_npy, output_npy, clock::now());
 }
 
 TEST(BundledModel, LortTinyMatchesPyTorch) {

@@ -6,6 +6,7 @@
 
 #include "deploy/deploy_writer.h"
 #include "graph_builder.h"
+#include "platform/cpu_features.h"
 #include "synet/synet.h"
 
 namespace synet {
@@ -197,6 +198,43 @@ TEST(Model, DeployFileRoundTripRunsTheSame) {
   ASSERT_TRUE(loaded.ok()) << loaded.status().to_string();
   EXPECT_EQ((*loaded)->weight_bytes(), (*model)->weight_bytes());
   EXPECT_FALSE(Model::load(path + ".missing").ok());
+}
+
+}  // namespace
+}  // namespace synet
+
+namespace synet {
+namespace {
+
+TEST(Session, KernelSetIsResolvedAndForcedSetsAreChecked) {
+  auto model = Model::from_graph(small_graph());
+  ASSERT_TRUE(model.ok());
+  SessionOptions opt;
+  opt.isa = "scalar";
+  auto s = Session::create(*model, opt);
+  ASSERT_TRUE(s.ok()) << s.status().to_string();
+  EXPECT_STREQ((*s)->isa(), "scalar");
+
+  opt.isa = "sse9";
+  auto bad = Session::create(*model, opt);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(bad.status().message().find("sse9"), std::string::npos) << bad.status().message();
+
+  // Whichever of these the CPU lacks must be refused, not run.
+  for (const char* name : {"avx2", "avx512", "neon"}) {
+    IsaLevel isa;
+    ASSERT_TRUE(isa_from_name(name, &isa));
+    opt.isa = name;
+    auto r = Session::create(*model, opt);
+    if (isa_supported(isa, cpu_features())) {
+      ASSERT_TRUE(r.ok()) << r.status().to_string();
+      EXPECT_STREQ((*r)->isa(), name);
+    } else {
+      ASSERT_FALSE(r.ok()) << name;
+      EXPECT_EQ(r.status().code(), StatusCode::kUnsupportedHardware);
+    }
+  }
 }
 
 }  // namespace

@@ -81,6 +81,10 @@ struct SessionOptions {
   // least Session::required_arena_bytes() and 64-byte aligned; it must outlive
   // the Session. Empty: the Session allocates its arena once at creation.
   std::span<std::byte> arena;
+  // Kernel set: "" picks the best this CPU supports (or $SYNET_ISA when set);
+  // "scalar" | "avx2" | "avx512" | "neon" forces one. A set the CPU cannot
+  // run is an error (kUnsupportedHardware), never a crash.
+  std::string isa;
 };
 
 // A typed view of a tensor's memory.
@@ -127,6 +131,8 @@ class Session {
   const Model& model() const;
   const ArenaPlan& arena_plan() const;
   int num_threads() const;
+  // Name of the kernel set in use ("scalar", "avx2", "avx512", "neon").
+  const char* isa() const;
 
   // Per-node wall time of the last run(), in nanoseconds (for profiles).
   std::span<const int64_t> node_times_ns() const;

@@ -20,6 +20,7 @@
 #include <span>
 
 #include "graph.h"
+#include "platform/cpu_features.h"
 #include "synet/status.h"
 
 namespace synet {
@@ -72,6 +73,11 @@ class Kernel {
 // Options that influence kernel selection (the FP32/INT8 issues extend this).
 struct KernelConfig {
   int num_threads = 1;
+  // The kernel set to use: the session resolves it from SessionOptions,
+  // SYNET_ISA and the CPU. kScalar selects the reference kernels.
+  IsaLevel isa = IsaLevel::kScalar;
+  // Never null when set by a session; kernels read cache sizes from it.
+  const CpuFeatures* cpu = nullptr;
 };
 
 struct OpDef {

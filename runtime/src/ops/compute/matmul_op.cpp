@@ -1,8 +1,11 @@
 // MatMul (numpy semantics: 1-D operands, broadcast batch dims) and Gemm.
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
+#include "common/sgemm.h"
 #include "ref/gemm_ref.h"
 #include "ref/matmul_ref.h"
 #include "str_cat.h"
@@ -174,6 +177,42 @@ class GemmKernel final : public Kernel {
   GemmParams p_;
 };
 
+// Y[M, N] = A[M, K] · B[K, N] (+ epilogue) with B a constant packed once in
+// create(); A is packed block by block per run into scratch. Serves MatMul
+// with a 2-D constant B (A's batch dims fold into M) and Gemm with constant B.
+class PackedBGemmKernel final : public Kernel {
+ public:
+  PackedBGemmKernel(const char* op, const SgemmPlan& plan, AlignedFloats b, bool trans_a, int64_t lda)
+      : plan_(plan), b_(std::move(b)), trans_a_(trans_a), lda_(lda), name_(std::string(op) + "__" + plan.uk.name) {}
+  // Epilogue pieces known at create(): Gemm's C folded into a column bias.
+  std::vector<float> col_bias;
+  bool c_is_residual = false;  // Gemm: input 2 is a full [M, N] C added as is
+
+  size_t scratch_bytes() const override { return plan_.scratch_bytes(); }
+  const char* name() const override { return name_.c_str(); }
+  Status run(const KernelArgs& a) override {
+    SgemmEpilogue ep;
+    if (!col_bias.empty()) ep.col_bias = col_bias.data();
+    if (c_is_residual) {
+      ep.residual = a.inputs[2].as<const float>();
+      ep.ld_residual = plan_.n;
+    }
+    SgemmOperand av{a.inputs[0].as<const float>(), lda_, trans_a_, false};
+    SgemmOperand bv{b_.data(), 0, false, true};
+    sgemm_run(plan_, av, bv, a.outputs[0].as<float>(), plan_.n, ep, a.scratch, a.pool);
+    return {};
+  }
+
+ private:
+  SgemmPlan plan_;
+  AlignedFloats b_;
+  bool trans_a_;
+  int64_t lda_;
+  std::string name_;
+};
+
+bool constant_data(const TensorInfo* t) { return t != nullptr && t->is_constant() && t->data != nullptr; }
+
 }  // namespace
 
 Status matmul_infer(const NodeView& v) {
@@ -182,8 +221,17 @@ Status matmul_infer(const NodeView& v) {
   return {};
 }
 
-Expected<std::unique_ptr<Kernel>> matmul_create(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> matmul_create(const NodeView& v, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(MatMulPlan plan, plan_matmul(v));
+  const TensorInfo* b = v.input(1);
+  if (config.isa != IsaLevel::kScalar && b->shape.rank == 2 && constant_data(b) && plan.p.n > 1) {
+    // B is shared by every batch item, so A's batch dims fold into M.
+    const int64_t m = plan.p.batch * plan.p.m, n = plan.p.n, k = plan.p.k;
+    const SgemmPlan gp = sgemm_plan(config.isa, config.cpu, m, n, k, config.num_threads);
+    AlignedFloats packed(gp.packed_b_floats());
+    sgemm_pack_b(gp, b->as<float>(), n, false, 1.f, packed.data());
+    return make_kernel<PackedBGemmKernel>("matmul_f32", gp, std::move(packed), false, k);
+  }
   return make_kernel<MatMulKernel>(std::move(plan));
 }
 
@@ -201,8 +249,31 @@ Status gemm_infer(const NodeView& v) {
   return {};
 }
 
-Expected<std::unique_ptr<Kernel>> gemm_create(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> gemm_create(const NodeView& v, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(GemmParams p, parse_gemm(v));
+  const TensorInfo* b = v.input(1);
+  const TensorInfo* c = v.input(2);
+  // C as a fused epilogue: a constant row vector (or scalar) becomes a column
+  // bias pre-scaled by beta; a full [M, N] C with beta = 1 is a residual.
+  const bool c_bias = c != nullptr && p.beta != 0.f && p.c_stride_m == 0 && constant_data(c);
+  const bool c_full = c != nullptr && p.beta == 1.f && p.c_stride_m == p.n && p.c_stride_n == 1;
+  const bool c_ok = c == nullptr || p.beta == 0.f || c_bias || c_full;
+  if (config.isa != IsaLevel::kScalar && constant_data(b) && c_ok && p.n > 1) {
+    const SgemmPlan gp = sgemm_plan(config.isa, config.cpu, p.m, p.n, p.k, config.num_threads);
+    AlignedFloats packed(gp.packed_b_floats());
+    // B is [K, N], or [N, K] with transB; alpha folds into the packed copy.
+    sgemm_pack_b(gp, b->as<float>(), b->shape[1], p.trans_b, p.alpha, packed.data());
+    const int64_t lda = v.input(0)->shape[1];
+    auto kernel = std::make_unique<PackedBGemmKernel>("gemm_f32", gp, std::move(packed), p.trans_a, lda);
+    if (c_bias) {
+      kernel->col_bias.resize(static_cast<size_t>(p.n));
+      for (int64_t j = 0; j < p.n; ++j)
+        kernel->col_bias[static_cast<size_t>(j)] = p.beta * c->as<float>()[j * p.c_stride_n];
+    } else if (c_full && p.beta != 0.f) {
+      kernel->c_is_residual = true;
+    }
+    return std::unique_ptr<Kernel>(std::move(kernel));
+  }
   return make_kernel<GemmKernel>(p);
 }
 

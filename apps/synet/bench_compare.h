@@ -1,0 +1,47 @@
+// `synet bench --compare`: the same model in SyNeT-RT, OpenCV DNN (in
+// process) and ONNX Runtime (child process), timed in interleaved blocks
+// (k synet runs, k OpenCV runs, k ORT runs, repeat) so that drift in machine
+// load hits all three alike.
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "bench_stats.h"
+#include "synet/synet.h"
+
+namespace synet::cli {
+
+struct CompareOptions {
+  std::string onnx_path;
+  int threads = 1;
+  long long runs = 20;
+  long long warmup = 3;
+  int block = 5;
+  std::string node = "node";
+  std::string ort_script;  // "" = find_ort_script()
+};
+
+struct FrameworkResult {
+  std::string name;     // "synet", "OpenCV DNN", "ONNX Runtime"
+  std::string version;
+  bool ok = false;
+  std::string error;    // why it is missing or stopped
+  std::vector<double> ms;
+  LatencyStats stats;
+};
+
+// Results in the order synet, OpenCV DNN, ONNX Runtime. synet has already had
+// its warm-up; the others get `warmup` runs before timing starts. A framework
+// that fails to load or run is reported in its result and the rest go on;
+// false (and *error) only when synet itself fails.
+bool run_compare(Session& session, const Model& model, const CompareOptions& options,
+                 std::vector<FrameworkResult>* results, std::string* error);
+
+// p50/p90/p99 per framework and the ratios synet/ORT and synet/OpenCV
+// (below 1: synet is faster).
+void print_compare(const std::vector<FrameworkResult>& results, std::FILE* f);
+std::string compare_json(const std::vector<FrameworkResult>& results);
+
+}  // namespace synet::cli

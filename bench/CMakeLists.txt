@@ -1,0 +1,11 @@
+# Kernel microbenchmarks (Google Benchmark). Each prints GFLOP/s and % of the
+# FMA peak that fma_peak.cpp measures on this machine at start-up.
+find_package(benchmark REQUIRED)
+
+add_library(synet_fma_peak STATIC fma_peak.cpp)
+target_include_directories(synet_fma_peak PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+synet_set_warnings(synet_fma_peak)
+
+add_executable(synet_sgemm_bench sgemm_bench.cpp)
+target_link_libraries(synet_sgemm_bench PRIVATE synet_runtime synet_internal synet_fma_peak benchmark::benchmark)
+synet_set_warnings(synet_sgemm_bench)

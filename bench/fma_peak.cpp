@@ -1,0 +1,131 @@
+#include "fma_peak.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <thread>
+#include <vector>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+namespace synet::bench {
+
+namespace {
+
+// 16 independent chains: enough to cover FMA latency (4) x 2 pipes x 2.
+constexpr int kChains = 16;
+
+#if defined(__x86_64__)
+__attribute__((target("avx512f"))) double run_avx512(int64_t iters) {
+  __m512 acc[kChains];
+  for (int i = 0; i < kChains; ++i) acc[i] = _mm512_set1_ps(static_cast<float>(i) * 1e-3f);
+  const __m512 mul = _mm512_set1_ps(0.999999f), add = _mm512_set1_ps(1e-7f);
+  for (int64_t it = 0; it < iters; ++it)
+#pragma GCC unroll 16
+    for (int i = 0; i < kChains; ++i) acc[i] = _mm512_fmadd_ps(acc[i], mul, add);
+  __m512 s = acc[0];
+  for (int i = 1; i < kChains; ++i) s = _mm512_add_ps(s, acc[i]);
+  // A store, not _mm512_reduce_add_ps: GCC 12 warns inside that intrinsic.
+  alignas(64) float out[16];
+  _mm512_store_ps(out, s);
+  return static_cast<double>(out[0]);
+}
+
+__attribute__((target("avx2,fma"))) double run_avx2(int64_t iters) {
+  __m256 acc[kChains];
+  for (int i = 0; i < kChains; ++i) acc[i] = _mm256_set1_ps(static_cast<float>(i) * 1e-3f);
+  const __m256 mul = _mm256_set1_ps(0.999999f), add = _mm256_set1_ps(1e-7f);
+  for (int64_t it = 0; it < iters; ++it)
+#pragma GCC unroll 16
+    for (int i = 0; i < kChains; ++i) acc[i] = _mm256_fmadd_ps(acc[i], mul, add);
+  alignas(32) float out[8];
+  __m256 s = acc[0];
+  for (int i = 1; i < kChains; ++i) s = _mm256_add_ps(s, acc[i]);
+  _mm256_store_ps(out, s);
+  return static_cast<double>(out[0]);
+}
+#endif
+
+// Portable fallback (the compiler may or may not vectorise it).
+double run_scalar(int64_t iters) {
+  float acc[kChains];
+  for (int i = 0; i < kChains; ++i) acc[i] = static_cast<float>(i) * 1e-3f;
+  for (int64_t it = 0; it < iters; ++it)
+    for (int i = 0; i < kChains; ++i) acc[i] = acc[i] * 0.999999f + 1e-7f;
+  double s = 0;
+  for (float a : acc) s += a;
+  return s;
+}
+
+struct Loop {
+  const char* isa;
+  double (*fn)(int64_t);
+  int lanes;
+};
+
+Loop pick_loop() {
+#if defined(__x86_64__)
+  if (__builtin_cpu_supports("avx512f")) return {"avx512", run_avx512, 16};
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return {"avx2", run_avx2, 8};
+#endif
+  return {"scalar", run_scalar, 1};
+}
+
+std::atomic<double> g_sink{0};
+
+// GFLOP/s summed over `threads` threads running the loop at once.
+double measure(const Loop& loop, int threads, double seconds) {
+  using clock = std::chrono::steady_clock;
+  // Calibrate the iteration count on one thread.
+  int64_t iters = 1 << 16;
+  for (;;) {
+    const auto t0 = clock::now();
+    g_sink = g_sink + loop.fn(iters);
+    const double dt = std::chrono::duration<double>(clock::now() - t0).count();
+    if (dt > seconds / 4) {
+      iters = static_cast<int64_t>(static_cast<double>(iters) * seconds / dt);
+      break;
+    }
+    iters *= 2;
+  }
+  std::vector<double> gf(static_cast<size_t>(threads));
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      const auto t0 = clock::now();
+      g_sink = g_sink + loop.fn(iters);
+      const double dt = std::chrono::duration<double>(clock::now() - t0).count();
+      gf[static_cast<size_t>(t)] = static_cast<double>(iters) * kChains * loop.lanes * 2 / dt * 1e-9;
+    });
+  for (auto& th : pool) th.join();
+  double sum = 0;
+  for (double g : gf) sum += g;
+  return sum;
+}
+
+}  // namespace
+
+FmaPeak measure_fma_peak(double seconds) {
+  const Loop loop = pick_loop();
+  FmaPeak p;
+  p.isa = loop.isa;
+  // Best of several short runs: on a shared machine preemption only ever
+  // lowers a run, so the maximum is the closest to the real peak.
+  constexpr int kRuns = 5;
+  for (int r = 0; r < kRuns; ++r) {
+    p.gflops_1t = std::max(p.gflops_1t, measure(loop, 1, seconds / kRuns));
+    if (std::thread::hardware_concurrency() >= 2)
+      p.gflops_2t = std::max(p.gflops_2t, measure(loop, 2, seconds / kRuns));
+  }
+  return p;
+}
+
+double peak_gflops(const FmaPeak& p, int threads) {
+  if (threads <= 1) return p.gflops_1t;
+  if (p.gflops_2t == 0) return p.gflops_1t * threads;
+  return p.gflops_2t * threads / 2.0;
+}
+
+}  // namespace synet::bench

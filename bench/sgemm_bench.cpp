@@ -1,0 +1,128 @@
+// Packed FP32 GEMM on the shapes of our models, per kernel set and thread
+// count: GFLOP/s and % of the FMA peak measured at start (fma_peak.h).
+//   conv1x1  : 1x1 conv 1024->256 @30x40   M=256 K=1024 N=1200 (W packed, X raw)
+//   vit_qkv  : ViT linear 197x768x768      M=197 K=768  N=768  (X raw, W packed)
+//   vit_fc1  : ViT MLP up   197x768->3072  M=197 K=768  N=3072
+//   vit_fc2  : ViT MLP down 197x3072->768  M=197 K=3072 N=768
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <random>
+#include <vector>
+
+#include "common/sgemm.h"
+#include "fma_peak.h"
+#include "thread_pool.h"
+
+namespace synet::bench {
+namespace {
+
+FmaPeak g_peak;
+
+struct Shape3 {
+  const char* name;
+  int64_t m, k, n;
+  bool a_is_weight;  // conv: A = weights (packed once); linear: B = weights
+};
+
+constexpr Shape3 kShapes[] = {
+    {"conv1x1_1024to256_30x40", 256, 1024, 1200, true},
+    {"vit_197x768x768", 197, 768, 768, false},
+    {"vit_fc1_197x768x3072", 197, 768, 3072, false},
+    {"vit_fc2_197x3072x768", 197, 3072, 768, false},
+};
+
+bool cpu_runs(IsaLevel isa) {
+#if defined(SYNET_HAVE_X86_KERNELS)
+  if (isa == IsaLevel::kAvx2) return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  if (isa == IsaLevel::kAvx512) return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
+#endif
+#if defined(SYNET_HAVE_NEON_KERNELS)
+  if (isa == IsaLevel::kNeon) return true;
+#endif
+  return isa == IsaLevel::kScalar;
+}
+
+// Local names: platform/cpu_features.cpp may not be linked into every build yet.
+const char* isa_label(IsaLevel isa) {
+  switch (isa) {
+    case IsaLevel::kScalar: return "scalar";
+    case IsaLevel::kAvx2: return "avx2";
+    case IsaLevel::kAvx512: return "avx512";
+    case IsaLevel::kNeon: return "neon";
+  }
+  return "?";
+}
+
+void BM_Sgemm(benchmark::State& state, Shape3 s, IsaLevel isa) {
+  if (!cpu_runs(isa)) {
+    state.SkipWithError("CPU lacks this kernel set");
+    return;
+  }
+  const int threads = static_cast<int>(state.range(0));
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> d(-1.f, 1.f);
+  std::vector<float> a(static_cast<size_t>(s.m * s.k)), b(static_cast<size_t>(s.k * s.n));
+  for (float& x : a) x = d(rng);
+  for (float& x : b) x = d(rng);
+  std::vector<float> c(static_cast<size_t>(s.m * s.n)), bias(static_cast<size_t>(s.a_is_weight ? s.m : s.n), 0.1f);
+  const SgemmPlan plan = sgemm_plan(isa, &cpu_features(), s.m, s.n, s.k, threads);
+  AlignedFloats packed(s.a_is_weight ? plan.packed_a_floats() : plan.packed_b_floats());
+  SgemmOperand ao{a.data(), s.k, false, false}, bo{b.data(), s.n, false, false};
+  if (s.a_is_weight) {
+    sgemm_pack_a(plan, a.data(), s.k, false, packed.data());
+    ao = {packed.data(), 0, false, true};
+  } else {
+    sgemm_pack_b(plan, b.data(), s.n, false, 1.f, packed.data());
+    bo = {packed.data(), 0, false, true};
+  }
+  SgemmEpilogue ep;  // bias + ReLU, as the models run them
+  (s.a_is_weight ? ep.row_bias : ep.col_bias) = bias.data();
+  ep.act = ConvActivation::kRelu;
+  AlignedFloats scratch(plan.scratch_bytes() / sizeof(float) + 16);
+  ThreadPool pool(threads);
+  // Timed by hand as well, so the counters are plain numbers (not "/s").
+  double seconds = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    sgemm_run(plan, ao, bo, c.data(), s.n, ep, scratch.data(), &pool);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    benchmark::DoNotOptimize(c.data());
+    benchmark::ClobberMemory();
+  }
+  const double flops = 2.0 * static_cast<double>(s.m * s.n * s.k);
+  const double gflops = flops * static_cast<double>(state.iterations()) / seconds * 1e-9;
+  state.counters["GFLOPs"] = gflops;
+  state.counters["pct_peak"] = gflops / peak_gflops(g_peak, threads) * 100.0;
+  state.SetLabel(plan.uk.name);
+}
+
+void register_all() {
+  const IsaLevel isas[] = {IsaLevel::kAvx512, IsaLevel::kAvx2, IsaLevel::kNeon, IsaLevel::kScalar};
+  for (const Shape3& s : kShapes)
+    for (IsaLevel isa : isas) {
+      if (!cpu_runs(isa)) continue;
+      const std::string name = std::string("sgemm/") + s.name + "/" + isa_label(isa);
+      auto* b = benchmark::RegisterBenchmark(name.c_str(), BM_Sgemm, s, isa)->Arg(1)->Arg(2)->UseRealTime();
+      b->Unit(benchmark::kMillisecond);
+      if (isa == IsaLevel::kScalar) b->Iterations(2);  // the portable kernel is slow; keep the run short
+    }
+}
+
+}  // namespace
+}  // namespace synet::bench
+
+int main(int argc, char** argv) {
+  using namespace synet::bench;
+  g_peak = measure_fma_peak();
+  std::printf("CPU: %s\n", synet::cpu_features().summary().c_str());
+  std::printf("FMA peak (%s): %.1f GFLOP/s on 1 thread, %.1f GFLOP/s on 2 threads\n", g_peak.isa, g_peak.gflops_1t,
+              g_peak.gflops_2t);
+  benchmark::Initialize(&argc, argv);
+  register_all();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

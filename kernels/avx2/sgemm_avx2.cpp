@@ -1,0 +1,82 @@
+// gemm_f32_6x16__avx2: 6 rows x 2 ymm columns = 12 ymm accumulators, 2 for
+// the B row, 1 for the broadcast A value (15 of 16 registers). Per k: 2 B
+// loads + 6 broadcasts feed 12 FMAs. Edge tiles go through a stack tile and
+// the scalar store in ref/sgemm_ref.cpp.
+#include <immintrin.h>
+
+#include "common/sgemm.h"
+
+namespace synet {
+
+namespace {
+
+constexpr int kMr = 6;
+constexpr int kNr = 16;
+
+inline __m256 activate(__m256 v, const SgemmTileEpilogue& ep) {
+  switch (ep.act) {
+    case ConvActivation::kNone: return v;
+    case ConvActivation::kRelu: return _mm256_max_ps(v, _mm256_setzero_ps());
+    case ConvActivation::kClip:
+      return _mm256_min_ps(_mm256_max_ps(v, _mm256_set1_ps(ep.clip_min)), _mm256_set1_ps(ep.clip_max));
+    case ConvActivation::kHardSwish: {
+      const __m256 t = _mm256_min_ps(_mm256_max_ps(_mm256_add_ps(v, _mm256_set1_ps(3.f)), _mm256_setzero_ps()),
+                                     _mm256_set1_ps(6.f));
+      return _mm256_div_ps(_mm256_mul_ps(v, t), _mm256_set1_ps(6.f));
+    }
+  }
+  return v;
+}
+
+void ukernel_6x16(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
+                  const SgemmTileEpilogue* ep) {
+  __m256 acc[kMr][2];
+#pragma GCC unroll 6
+  for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = _mm256_setzero_ps();
+#pragma GCC unroll 4
+  for (int64_t k = 0; k < kc; ++k) {
+    const __m256 b0 = _mm256_loadu_ps(b), b1 = _mm256_loadu_ps(b + 8);
+#pragma GCC unroll 6
+    for (int i = 0; i < kMr; ++i) {
+      const __m256 ai = _mm256_broadcast_ss(a + i);
+      acc[i][0] = _mm256_fmadd_ps(ai, b0, acc[i][0]);
+      acc[i][1] = _mm256_fmadd_ps(ai, b1, acc[i][1]);
+    }
+    a += kMr;
+    b += kNr;
+  }
+  if (m == kMr && n == kNr) {
+#pragma GCC unroll 6
+    for (int i = 0; i < kMr; ++i) {
+      float* cr = c + i * ldc;
+#pragma GCC unroll 2
+      for (int j = 0; j < 2; ++j) {
+        __m256 v = acc[i][j];
+        if (accumulate) v = _mm256_add_ps(v, _mm256_loadu_ps(cr + 8 * j));
+        if (ep != nullptr) {
+          if (ep->row_bias != nullptr) v = _mm256_add_ps(v, _mm256_set1_ps(ep->row_bias[i]));
+          if (ep->col_bias != nullptr) v = _mm256_add_ps(v, _mm256_loadu_ps(ep->col_bias + 8 * j));
+          if (ep->residual != nullptr)
+            v = _mm256_add_ps(v, _mm256_loadu_ps(ep->residual + i * ep->ld_residual + 8 * j));
+          v = activate(v, *ep);
+        }
+        _mm256_storeu_ps(cr + 8 * j, v);
+      }
+    }
+    return;
+  }
+  alignas(32) float tile[kMr * kNr];
+#pragma GCC unroll 6
+  for (int i = 0; i < kMr; ++i)
+    for (int j = 0; j < 2; ++j) _mm256_store_ps(tile + i * kNr + 8 * j, acc[i][j]);
+  sgemm_store_tile(tile, kNr, c, ldc, m, n, accumulate, ep);
+}
+
+}  // namespace
+
+const SgemmUkernel& sgemm_ukernel_avx2() {
+  static const SgemmUkernel k{ukernel_6x16, kMr, kNr, "gemm_f32_6x16__avx2"};
+  return k;
+}
+
+}  // namespace synet

@@ -1,0 +1,92 @@
+// gemm_f32_8x48__avx512: 8 rows x 3 zmm columns = 24 zmm accumulators, 3 for
+// the B row, 1 for the broadcast A value (28 of 32 registers). Per k: 3 B
+// loads + 8 broadcasts feed 24 FMAs, so the two FMA pipes, not the loads, set
+// the pace. 8 x 48 also divides our common shapes (M = 256 channels, N = 768 /
+// 3072 / 1200) with no or little edge waste. Edge tiles (m < 8 or n < 48) go
+// through a stack tile and the scalar store in ref/sgemm_ref.cpp.
+#include <immintrin.h>
+
+#include "common/sgemm.h"
+
+namespace synet {
+
+namespace {
+
+constexpr int kMr = 8;
+constexpr int kNr = 48;
+
+// GCC 12's unmasked _mm512_min_ps / _mm512_max_ps trip -Wmaybe-uninitialized
+// on their internal undefined source; the zero-masked forms with a full mask
+// are the same instruction without it.
+inline __m512 vmax(__m512 a, __m512 b) { return _mm512_maskz_max_ps(static_cast<__mmask16>(0xFFFF), a, b); }
+inline __m512 vmin(__m512 a, __m512 b) { return _mm512_maskz_min_ps(static_cast<__mmask16>(0xFFFF), a, b); }
+
+inline __m512 activate(__m512 v, const SgemmTileEpilogue& ep) {
+  switch (ep.act) {
+    case ConvActivation::kNone: return v;
+    case ConvActivation::kRelu: return vmax(v, _mm512_setzero_ps());
+    case ConvActivation::kClip:
+      return vmin(vmax(v, _mm512_set1_ps(ep.clip_min)), _mm512_set1_ps(ep.clip_max));
+    case ConvActivation::kHardSwish: {
+      const __m512 t = vmin(vmax(_mm512_add_ps(v, _mm512_set1_ps(3.f)), _mm512_setzero_ps()),
+                                     _mm512_set1_ps(6.f));
+      return _mm512_div_ps(_mm512_mul_ps(v, t), _mm512_set1_ps(6.f));
+    }
+  }
+  return v;
+}
+
+void ukernel_8x48(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
+                  const SgemmTileEpilogue* ep) {
+  __m512 acc[kMr][3];
+#pragma GCC unroll 8
+  for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = acc[i][2] = _mm512_setzero_ps();
+#pragma GCC unroll 2
+  for (int64_t k = 0; k < kc; ++k) {
+    const __m512 b0 = _mm512_loadu_ps(b), b1 = _mm512_loadu_ps(b + 16), b2 = _mm512_loadu_ps(b + 32);
+    _mm_prefetch(reinterpret_cast<const char*>(b + 8 * kNr), _MM_HINT_T0);
+#pragma GCC unroll 8
+    for (int i = 0; i < kMr; ++i) {
+      const __m512 ai = _mm512_set1_ps(a[i]);
+      acc[i][0] = _mm512_fmadd_ps(ai, b0, acc[i][0]);
+      acc[i][1] = _mm512_fmadd_ps(ai, b1, acc[i][1]);
+      acc[i][2] = _mm512_fmadd_ps(ai, b2, acc[i][2]);
+    }
+    a += kMr;
+    b += kNr;
+  }
+  if (m == kMr && n == kNr) {
+#pragma GCC unroll 8
+    for (int i = 0; i < kMr; ++i) {
+      float* cr = c + i * ldc;
+#pragma GCC unroll 3
+      for (int j = 0; j < 3; ++j) {
+        __m512 v = acc[i][j];
+        if (accumulate) v = _mm512_add_ps(v, _mm512_loadu_ps(cr + 16 * j));
+        if (ep != nullptr) {
+          if (ep->row_bias != nullptr) v = _mm512_add_ps(v, _mm512_set1_ps(ep->row_bias[i]));
+          if (ep->col_bias != nullptr) v = _mm512_add_ps(v, _mm512_loadu_ps(ep->col_bias + 16 * j));
+          if (ep->residual != nullptr)
+            v = _mm512_add_ps(v, _mm512_loadu_ps(ep->residual + i * ep->ld_residual + 16 * j));
+          v = activate(v, *ep);
+        }
+        _mm512_storeu_ps(cr + 16 * j, v);
+      }
+    }
+    return;
+  }
+  alignas(64) float tile[kMr * kNr];
+#pragma GCC unroll 8
+  for (int i = 0; i < kMr; ++i)
+    for (int j = 0; j < 3; ++j) _mm512_store_ps(tile + i * kNr + 16 * j, acc[i][j]);
+  sgemm_store_tile(tile, kNr, c, ldc, m, n, accumulate, ep);
+}
+
+}  // namespace
+
+const SgemmUkernel& sgemm_ukernel_avx512() {
+  static const SgemmUkernel k{ukernel_8x48, kMr, kNr, "gemm_f32_8x48__avx512"};
+  return k;
+}
+
+}  // namespace synet

@@ -1,0 +1,238 @@
+#include "common/sgemm.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "thread_pool.h"
+
+namespace synet {
+
+namespace {
+
+constexpr size_t kFallbackL1 = 32 * 1024;
+constexpr size_t kFallbackL2 = 512 * 1024;
+
+int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }
+int64_t round_up(int64_t a, int64_t b) { return ceil_div(a, b) * b; }
+// Scratch regions start on 64-byte boundaries.
+size_t floats_64(int64_t n) { return static_cast<size_t>(round_up(n, 16)); }
+
+size_t slot_floats(const SgemmPlan& p) { return floats_64(p.mc * p.kc) + floats_64(p.kc * p.uk.nr); }
+
+// A full MR-row panel of row-major A: writes d contiguously and reads MR
+// rows in step, with MR a compile-time constant so the inner loop unrolls.
+template <int MR>
+void pack_rows(const float* a, int64_t lda, int64_t kc, float* d) {
+  for (int64_t p = 0; p < kc; ++p)
+    for (int i = 0; i < MR; ++i) d[p * MR + i] = a[i * lda + p];
+}
+
+bool pack_full_panel(const float* a, int64_t lda, int64_t kc, int mr, float* d) {
+  switch (mr) {
+    case 4: pack_rows<4>(a, lda, kc, d); return true;
+    case 6: pack_rows<6>(a, lda, kc, d); return true;
+    case 8: pack_rows<8>(a, lda, kc, d); return true;
+    default: return false;
+  }
+}
+
+// Packs rows [row0, row0+rows) x k [k0, k0+kc) of A into MR-row panels
+// ([k][MR] each, `panel_stride` floats apart), zero past row M.
+void pack_a_range(const float* a, int64_t lda, bool trans, int64_t m, int64_t row0, int64_t rows, int64_t k0,
+                  int64_t kc, int mr, int64_t panel_stride, float* dst) {
+  for (int64_t r = 0; r < rows; r += mr) {
+    float* d = dst + (r / mr) * panel_stride;
+    const int64_t i0 = row0 + r;
+    const int valid = static_cast<int>(std::clamp<int64_t>(m - i0, 0, mr));
+    if (trans) {
+      // A^T stored: the MR rows of one k are contiguous.
+      for (int64_t p = 0; p < kc; ++p) {
+        const float* s = a + (k0 + p) * lda + i0;
+        float* dp = d + p * mr;
+        for (int i = 0; i < valid; ++i) dp[i] = s[i];
+        for (int i = valid; i < mr; ++i) dp[i] = 0.f;
+      }
+    } else if (valid == mr && pack_full_panel(a + i0 * lda + k0, lda, kc, mr, d)) {
+      // Interior panel: done by the fixed-MR transpose.
+    } else {
+      for (int i = 0; i < valid; ++i) {
+        const float* s = a + (i0 + i) * lda + k0;
+        for (int64_t p = 0; p < kc; ++p) d[p * mr + i] = s[p];
+      }
+      for (int i = valid; i < mr; ++i)
+        for (int64_t p = 0; p < kc; ++p) d[p * mr + i] = 0.f;
+    }
+  }
+}
+
+// Packs one NR-column panel of B (columns [col0, col0+NR), k [k0, k0+kc))
+// as [k][NR], zero past column N.
+void pack_b_panel(const float* b, int64_t ldb, bool trans, float scale, int64_t n, int64_t col0, int64_t k0,
+                  int64_t kc, int nr, float* dst) {
+  const int valid = static_cast<int>(std::clamp<int64_t>(n - col0, 0, nr));
+  if (!trans) {
+    for (int64_t p = 0; p < kc; ++p) {
+      const float* s = b + (k0 + p) * ldb + col0;
+      float* d = dst + p * nr;
+      if (scale == 1.f) {
+        std::memcpy(d, s, static_cast<size_t>(valid) * sizeof(float));
+      } else {
+        for (int j = 0; j < valid; ++j) d[j] = s[j] * scale;
+      }
+      for (int j = valid; j < nr; ++j) d[j] = 0.f;
+    }
+  } else {
+    for (int j = 0; j < valid; ++j) {
+      const float* s = b + (col0 + j) * ldb + k0;
+      for (int64_t p = 0; p < kc; ++p) dst[p * nr + j] = s[p] * scale;
+    }
+    for (int j = valid; j < nr; ++j)
+      for (int64_t p = 0; p < kc; ++p) dst[p * nr + j] = 0.f;
+  }
+}
+
+bool epilogue_is_identity(const SgemmEpilogue& ep) {
+  return ep.row_bias == nullptr && ep.col_bias == nullptr && ep.residual == nullptr &&
+         ep.act == ConvActivation::kNone;
+}
+
+// Panels [p0,p1) x [q0,q1) of C, all of K.
+void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
+                   const SgemmEpilogue& ep, float* slot, int64_t p0, int64_t p1, int64_t q0, int64_t q1) {
+  const int mr = plan.uk.mr, nr = plan.uk.nr;
+  const int64_t m = plan.m, n = plan.n, k = plan.k;
+  const int64_t mc_panels = plan.mc / mr;
+  float* buf_a = slot;
+  float* buf_b = slot != nullptr ? slot + floats_64(plan.mc * plan.kc) : nullptr;
+  const bool has_ep = !epilogue_is_identity(ep);
+  for (int64_t k0 = 0; k0 < k; k0 += plan.kc) {
+    const int64_t kc = std::min(plan.kc, k - k0);
+    const bool first = k0 == 0, last = k0 + kc == k;
+    for (int64_t pm0 = p0; pm0 < p1; pm0 += mc_panels) {
+      const int64_t pm1 = std::min(p1, pm0 + mc_panels);
+      const float* a_base;
+      int64_t a_stride;
+      if (a.packed) {
+        a_base = a.data + pm0 * k * mr + k0 * mr;
+        a_stride = k * mr;
+      } else {
+        a_stride = kc * mr;
+        pack_a_range(a.data, a.ld, a.trans, m, pm0 * mr, (pm1 - pm0) * mr, k0, kc, mr, a_stride, buf_a);
+        a_base = buf_a;
+      }
+      for (int64_t q = q0; q < q1; ++q) {
+        const float* b_panel;
+        if (b.packed) {
+          b_panel = b.data + q * k * nr + k0 * nr;
+        } else {
+          pack_b_panel(b.data, b.ld, b.trans, 1.f, n, q * nr, k0, kc, nr, buf_b);
+          b_panel = buf_b;
+        }
+        const int n_valid = static_cast<int>(std::min<int64_t>(nr, n - q * nr));
+        for (int64_t p = pm0; p < pm1; ++p) {
+          const int m_valid = static_cast<int>(std::min<int64_t>(mr, m - p * mr));
+          SgemmTileEpilogue tep;
+          const SgemmTileEpilogue* tep_ptr = nullptr;
+          if (last && has_ep) {
+            tep.row_bias = ep.row_bias ? ep.row_bias + p * mr : nullptr;
+            tep.col_bias = ep.col_bias ? ep.col_bias + q * nr : nullptr;
+            tep.residual = ep.residual ? ep.residual + p * mr * ep.ld_residual + q * nr : nullptr;
+            tep.ld_residual = ep.ld_residual;
+            tep.act = ep.act;
+            tep.clip_min = ep.clip_min;
+            tep.clip_max = ep.clip_max;
+            tep_ptr = &tep;
+          }
+          plan.uk.fn(kc, a_base + (p - pm0) * a_stride, b_panel, c + p * mr * ldc + q * nr, ldc, m_valid, n_valid,
+                     !first, tep_ptr);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+const SgemmUkernel& sgemm_ukernel(IsaLevel isa) {
+  switch (isa) {
+#if defined(SYNET_HAVE_X86_KERNELS)
+    case IsaLevel::kAvx512: return sgemm_ukernel_avx512();
+    case IsaLevel::kAvx2: return sgemm_ukernel_avx2();
+#endif
+#if defined(SYNET_HAVE_NEON_KERNELS)
+    case IsaLevel::kNeon: return sgemm_ukernel_neon();
+#endif
+    default: return sgemm_ukernel_ref();
+  }
+}
+
+size_t SgemmPlan::scratch_bytes() const { return static_cast<size_t>(threads) * slot_floats(*this) * sizeof(float); }
+size_t SgemmPlan::packed_a_floats() const { return static_cast<size_t>(round_up(m, uk.mr) * k); }
+size_t SgemmPlan::packed_b_floats() const { return static_cast<size_t>(round_up(n, uk.nr) * k); }
+
+SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k, int num_threads) {
+  SgemmPlan p;
+  p.uk = sgemm_ukernel(isa);
+  p.m = m;
+  p.n = n;
+  p.k = k;
+  p.threads = std::max(1, num_threads);
+  const size_t l1 = cpu != nullptr && cpu->l1d_bytes != 0 ? cpu->l1d_bytes : kFallbackL1;
+  const size_t l2 = cpu != nullptr && cpu->l2_bytes != 0 ? cpu->l2_bytes : kFallbackL2;
+  // Half of L1 for the B panel: the rest holds the streaming A panel and C tile.
+  const int64_t kc_max = std::max<int64_t>(16, static_cast<int64_t>(l1 / 2 / (sizeof(float) * p.uk.nr)) / 8 * 8);
+  // Even K blocks, so the last one is not a sliver.
+  const int64_t blocks = ceil_div(std::max<int64_t>(k, 1), kc_max);
+  p.kc = std::min(std::max<int64_t>(k, 1), round_up(ceil_div(std::max<int64_t>(k, 1), blocks), 4));
+  const int64_t mc_max =
+      std::max<int64_t>(p.uk.mr, static_cast<int64_t>(l2 / 2 / (sizeof(float) * p.kc)) / p.uk.mr * p.uk.mr);
+  p.mc = std::min(mc_max, round_up(std::max<int64_t>(m, 1), p.uk.mr));
+  return p;
+}
+
+void sgemm_pack_a(const SgemmPlan& plan, const float* a, int64_t lda, bool trans, float* dst) {
+  pack_a_range(a, lda, trans, plan.m, 0, round_up(plan.m, plan.uk.mr), 0, plan.k, plan.uk.mr, plan.k * plan.uk.mr,
+               dst);
+}
+
+void sgemm_pack_b(const SgemmPlan& plan, const float* b, int64_t ldb, bool trans, float scale, float* dst) {
+  const int nr = plan.uk.nr;
+  for (int64_t q = 0; q < ceil_div(plan.n, nr); ++q)
+    pack_b_panel(b, ldb, trans, scale, plan.n, q * nr, 0, plan.k, nr, dst + q * plan.k * nr);
+}
+
+void sgemm_run(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
+               const SgemmEpilogue& ep, void* scratch, ThreadPool* pool) {
+  if (plan.m <= 0 || plan.n <= 0) return;
+  if (plan.k <= 0) {
+    // Empty reduction: C is the epilogue of zero.
+    for (int64_t i = 0; i < plan.m; ++i)
+      for (int64_t j = 0; j < plan.n; ++j) {
+        float v = 0.f;
+        if (ep.row_bias) v += ep.row_bias[i];
+        if (ep.col_bias) v += ep.col_bias[j];
+        if (ep.residual) v += ep.residual[i * ep.ld_residual + j];
+        c[i * ldc + j] = sgemm_activate(ep.act, ep.clip_min, ep.clip_max, v);
+      }
+    return;
+  }
+  const int64_t m_panels = ceil_div(plan.m, plan.uk.mr), n_panels = ceil_div(plan.n, plan.uk.nr);
+  const int pool_threads = pool != nullptr ? pool->num_threads() : 1;
+  const int64_t t_count = std::max(1, std::min(plan.threads, pool_threads));
+  // Split the wider dimension so every thread gets whole panels.
+  const bool split_n = n_panels >= t_count || n_panels >= m_panels;
+  float* base = static_cast<float*>(scratch);
+  const size_t slot = slot_floats(plan);
+  parallel_for(pool, t_count, [&](int64_t begin, int64_t end) {
+    for (int64_t t = begin; t < end; ++t) {
+      float* s = base != nullptr ? base + static_cast<size_t>(t) * slot : nullptr;
+      if (split_n) {
+        compute_range(plan, a, b, c, ldc, ep, s, 0, m_panels, n_panels * t / t_count, n_panels * (t + 1) / t_count);
+      } else {
+        compute_range(plan, a, b, c, ldc, ep, s, m_panels * t / t_count, m_panels * (t + 1) / t_count, 0, n_panels);
+      }
+    }
+  });
+}
+
+}  // namespace synet

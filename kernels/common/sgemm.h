@@ -1,0 +1,90 @@
+// Packed FP32 GEMM driver (portable glue; the micro-kernels live in
+// kernels/<isa>/sgemm_<isa>.cpp and follow the ABI in ref/sgemm_ref.h).
+//
+// C[M,N] = A[M,K] · B[K,N] (+ SgemmEpilogue). Either operand may be packed
+// once ahead of time (constant weights: sgemm_pack_a / sgemm_pack_b) or given
+// raw, in which case the driver packs the block it is about to use into
+// per-thread scratch, where it stays hot in cache.
+//
+// Packed layouts are panel-major over the full K: A is ceil(M/MR) panels of
+// [K][MR], B is ceil(N/NR) panels of [K][NR], zero-padded past the edge. Any
+// K block [k0, k0+kc) of a panel is then contiguous, so packing does not
+// depend on the cache blocking.
+//
+// Blocking (from the CPU's real cache sizes): kc so that one kc x NR B panel
+// stays in half of L1 while the MR x kc A panels stream past it; mc so that
+// an mc x kc A block fits in half of L2. Threads split N panels (or M panels
+// when N is narrow) in static chunks; every C element is summed over K in the
+// same order whatever the split, so results are bit-identical for any thread
+// count.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <new>
+
+#include "platform/cpu_features.h"
+#include "ref/sgemm_ref.h"
+
+namespace synet {
+
+class ThreadPool;
+
+// The micro-kernel for `isa`; the portable one when the set is not compiled
+// into this binary. The caller has checked that the CPU supports `isa`.
+const SgemmUkernel& sgemm_ukernel(IsaLevel isa);
+
+#if defined(SYNET_HAVE_X86_KERNELS)
+const SgemmUkernel& sgemm_ukernel_avx2();    // kernels/avx2/sgemm_avx2.cpp
+const SgemmUkernel& sgemm_ukernel_avx512();  // kernels/avx512/sgemm_avx512.cpp
+#endif
+#if defined(SYNET_HAVE_NEON_KERNELS)
+const SgemmUkernel& sgemm_ukernel_neon();  // kernels/neon/sgemm_neon.cpp
+#endif
+
+struct SgemmPlan {
+  SgemmUkernel uk;
+  int64_t m = 0, n = 0, k = 0;
+  int64_t kc = 0;  // K block
+  int64_t mc = 0;  // M block (multiple of MR)
+  int threads = 1;  // scratch slots; run() uses at most this many threads
+  // Per-run scratch for operands given raw (64-byte aligned, per thread).
+  size_t scratch_bytes() const;
+  size_t packed_a_floats() const;
+  size_t packed_b_floats() const;
+};
+
+// cpu may be nullptr (conservative default cache sizes).
+SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k, int num_threads);
+
+// A is [M,K] with row stride lda, or with trans its transpose: element (i,p)
+// at a[p*lda + i]. dst holds packed_a_floats(). Likewise B (element (p,j) at
+// b[p*ldb + j], or b[j*ldb + p] with trans), scaled by `scale` (Gemm's alpha).
+void sgemm_pack_a(const SgemmPlan& plan, const float* a, int64_t lda, bool trans, float* dst);
+void sgemm_pack_b(const SgemmPlan& plan, const float* b, int64_t ldb, bool trans, float scale, float* dst);
+
+struct SgemmOperand {
+  const float* data = nullptr;
+  int64_t ld = 0;        // raw operands only
+  bool trans = false;    // raw operands only
+  bool packed = false;   // data is the output of sgemm_pack_a / sgemm_pack_b
+};
+
+// Never allocates; scratch holds plan.scratch_bytes() (64-byte aligned).
+void sgemm_run(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
+               const SgemmEpilogue& ep, void* scratch, ThreadPool* pool);
+
+// 64-byte aligned float storage for packed weights (owned by a kernel).
+struct AlignedFloats {
+  struct Free {
+    void operator()(float* p) const { ::operator delete[](p, std::align_val_t(64)); }
+  };
+  std::unique_ptr<float[], Free> ptr;
+  size_t size = 0;
+  explicit AlignedFloats(size_t n = 0)
+      : ptr(n ? static_cast<float*>(::operator new[](n * sizeof(float), std::align_val_t(64))) : nullptr), size(n) {}
+  float* data() const { return ptr.get(); }
+};
+
+}  // namespace synet

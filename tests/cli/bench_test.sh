@@ -1,0 +1,70 @@
+#!/bin/sh
+# bench_test.sh SYNET MODEL.onnx WORKDIR: checks the shape of `synet bench`
+# output (--json, --profile, --trace, and --compare going on when the other
+# frameworks are unavailable). Never checks speed: timings are noise here.
+set -u
+synet=$1
+model=$2
+work=$3
+mkdir -p "$work"
+fail() { echo "FAIL: $*"; exit 1; }
+
+# Machine-readable stats, profile and trace in one run.
+"$synet" bench "$model" --runs 3 --warmup 1 --threads 2 --profile --profile-runs 2 \
+  --trace "$work/trace.json" --json > "$work/bench.json" || fail "bench --json exited $?"
+cat "$work/bench.json"
+if command -v python3 >/dev/null 2>&1; then
+  python3 - "$work/bench.json" "$work/trace.json" "$model" <<'PY' || exit 1
+import json, sys
+b = json.load(open(sys.argv[1]))
+t = json.load(open(sys.argv[2]))
+def check(cond, what):
+    if not cond:
+        print("FAIL:", what); sys.exit(1)
+check(b["model"] == sys.argv[3] and b["threads"] == 2 and b["runs"] == 3, "model/threads/runs")
+lat = b["latency"]
+for k in ("min_ms", "p50_ms", "p90_ms", "p99_ms", "max_ms", "mean_ms", "sd_ms", "fps"):
+    check(isinstance(lat.get(k), (int, float)), "latency." + k)
+check(lat["runs"] == 3, "latency.runs")
+check(0 < lat["min_ms"] <= lat["p50_ms"] <= lat["p90_ms"] <= lat["p99_ms"] <= lat["max_ms"], "percentiles ordered")
+for k in ("arena_bytes", "weight_bytes", "peak_rss_kb"):
+    check(b[k] > 0, k)
+p = b["profile"]
+nodes = p["nodes"]
+check(p["runs"] == 2 and len(nodes) > 0, "profile nodes")
+check(all(nodes[i]["ms"] >= nodes[i + 1]["ms"] for i in range(len(nodes) - 1)), "nodes sorted by time")
+check(sorted(n["index"] for n in nodes) == list(range(len(nodes))), "each node once")
+check(abs(sum(n["share"] for n in nodes) - 1) < 1e-3, "shares sum to 1")
+check(sum(n["macs"] for n in nodes) == p["total_macs"] > 0, "MACs add up")
+check(any(o["op"] == "Conv" and o["macs"] > 0 for o in p["op_types"]), "per-type totals")
+ev = [e for e in t["traceEvents"] if e["ph"] == "X"]
+check(len(ev) == len(nodes), "one trace event per node")
+for e in ev:
+    check(all(k in e for k in ("name", "ts", "dur", "pid", "tid")) and e["dur"] >= 0, "trace event fields")
+check(all(ev[i]["ts"] <= ev[i + 1]["ts"] for i in range(len(ev) - 1)), "trace events in order")
+print("json/profile/trace OK:", len(nodes), "nodes")
+PY
+else
+  grep -q '"p99_ms"' "$work/bench.json" || fail "no p99_ms in --json"
+  grep -q '"traceEvents"' "$work/trace.json" || fail "no traceEvents in the trace"
+fi
+
+# The human-readable profile.
+"$synet" bench "$model" --runs 2 --warmup 0 --profile --profile-runs 1 > "$work/bench.txt" || fail "bench --profile"
+for want in "latency ms min" "per-op profile" "GFLOP/s" "per op type" "peak RSS"; do
+  grep -q "$want" "$work/bench.txt" || fail "--profile output lacks '$want'"
+done
+
+# --compare keeps going when ONNX Runtime cannot start (no node here on
+# purpose); OpenCV DNN runs if this synet was built with it.
+"$synet" bench "$model" --runs 2 --warmup 0 --compare --block 1 --node /nonexistent/node --json \
+  > "$work/compare.json" || fail "--compare must not fail when a framework is unavailable"
+cat "$work/compare.json"
+grep -q '"name":"ONNX Runtime","version":"","ok":false,"error":"not available' "$work/compare.json" \
+  || fail "--compare should report ONNX Runtime as not available"
+grep -q '"name":"synet","version":"","ok":true' "$work/compare.json" || fail "--compare lost synet's result"
+
+# A .synet model needs the ONNX file to compare against.
+out=$("$synet" bench "$work/missing.synet" --compare 2>&1) && fail "--compare on .synet without --onnx succeeded"
+echo "$out" | grep -q "needs --onnx" || fail "unclear error: $out"
+echo "bench CLI OK"

@@ -1,0 +1,381 @@
+// Packed GEMM (kernels/common/sgemm.*) against sgemm_ref for every kernel set
+// this CPU runs: random and prime shapes with edge tiles, packed and raw
+// operands, transposes, every epilogue, 1 vs 2 threads (bit-identical), and
+// the Conv / MatMul / Gemm fast paths against the scalar op kernels.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "common/sgemm.h"
+#include "ops/op_def.h"
+#include "ref/sgemm_ref.h"
+#include "thread_pool.h"
+
+namespace synet {
+namespace {
+
+// Until platform/cpu_features.cpp links everywhere, ask the compiler runtime.
+bool cpu_runs(IsaLevel isa) {
+  switch (isa) {
+    case IsaLevel::kScalar: return true;
+#if defined(SYNET_HAVE_X86_KERNELS)
+    case IsaLevel::kAvx2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    case IsaLevel::kAvx512:
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+             __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
+#endif
+#if defined(SYNET_HAVE_NEON_KERNELS)
+    case IsaLevel::kNeon: return true;
+#endif
+    default: return false;
+  }
+}
+
+std::vector<float> randv(size_t n, std::mt19937& rng, float lo = -1.f, float hi = 1.f) {
+  std::uniform_real_distribution<float> d(lo, hi);
+  std::vector<float> v(n);
+  for (float& x : v) x = d(rng);
+  return v;
+}
+
+struct Scratch {
+  explicit Scratch(size_t bytes) : buf(bytes / sizeof(float) + 16) {}
+  void* get() { return buf.data(); }
+  std::vector<float> buf;  // std::vector<float> is 16-byte aligned; kernels use unaligned loads
+};
+
+enum class Ep { kNone, kRowBias, kColBias, kResidualRelu, kClip, kHardSwish, kAll };
+const Ep kAllEps[] = {Ep::kNone, Ep::kRowBias, Ep::kColBias, Ep::kResidualRelu, Ep::kClip, Ep::kHardSwish, Ep::kAll};
+
+struct Problem {
+  int64_t m, n, k;
+  std::vector<float> a, b, rb, cb, res;
+  SgemmEpilogue ep;
+};
+
+Problem make_problem(int64_t m, int64_t n, int64_t k, Ep e, std::mt19937& rng) {
+  Problem p{m, n, k, randv(static_cast<size_t>(m * k), rng), randv(static_cast<size_t>(k * n), rng), {}, {}, {}, {}};
+  p.rb = randv(static_cast<size_t>(m), rng);
+  p.cb = randv(static_cast<size_t>(n), rng);
+  p.res = randv(static_cast<size_t>(m * n), rng);
+  const bool all = e == Ep::kAll;
+  if (e == Ep::kRowBias || all) p.ep.row_bias = p.rb.data();
+  if (e == Ep::kColBias || all) p.ep.col_bias = p.cb.data();
+  if (e == Ep::kResidualRelu || all) {
+    p.ep.residual = p.res.data();
+    p.ep.ld_residual = n;
+  }
+  if (e == Ep::kResidualRelu) p.ep.act = ConvActivation::kRelu;
+  if (e == Ep::kClip) {
+    p.ep.act = ConvActivation::kClip;
+    p.ep.clip_min = -0.5f;
+    p.ep.clip_max = 0.75f;
+  }
+  if (e == Ep::kHardSwish || all) p.ep.act = ConvActivation::kHardSwish;
+  return p;
+}
+
+// c * K * eps * max|a| * max|b| for the sum, plus a few ulps for the epilogue.
+void expect_close(const std::vector<float>& got, const std::vector<float>& want, int64_t k, const std::string& what) {
+  const float eps = std::numeric_limits<float>::epsilon();
+  const float tol = 4.f * static_cast<float>(k + 4) * eps;  // inputs are in [-1, 1]
+  size_t bad = 0;
+  for (size_t i = 0; i < want.size(); ++i) {
+    const float t = tol + 8.f * eps * std::fabs(want[i]);
+    if (!(std::fabs(got[i] - want[i]) <= t)) {
+      if (bad++ < 3) ADD_FAILURE() << what << ": element " << i << " got " << got[i] << " want " << want[i];
+    }
+  }
+  EXPECT_EQ(bad, 0u) << what;
+}
+
+// Runs C = A·B through the driver with the requested operand forms.
+std::vector<float> run_driver(IsaLevel isa, const Problem& p, bool pack_a, bool pack_b, bool trans_a, bool trans_b,
+                              int threads, ThreadPool* pool) {
+  const SgemmPlan plan = sgemm_plan(isa, nullptr, p.m, p.n, p.k, threads);
+  // Transposed copies, when the operand is to be read transposed.
+  std::vector<float> at(p.a.size()), bt(p.b.size());
+  for (int64_t i = 0; i < p.m; ++i)
+    for (int64_t q = 0; q < p.k; ++q) at[static_cast<size_t>(q * p.m + i)] = p.a[static_cast<size_t>(i * p.k + q)];
+  for (int64_t q = 0; q < p.k; ++q)
+    for (int64_t j = 0; j < p.n; ++j) bt[static_cast<size_t>(j * p.k + q)] = p.b[static_cast<size_t>(q * p.n + j)];
+  const float* a_src = trans_a ? at.data() : p.a.data();
+  const int64_t lda = trans_a ? p.m : p.k;
+  const float* b_src = trans_b ? bt.data() : p.b.data();
+  const int64_t ldb = trans_b ? p.k : p.n;
+
+  AlignedFloats pa(pack_a ? plan.packed_a_floats() : 0), pb(pack_b ? plan.packed_b_floats() : 0);
+  SgemmOperand ao{a_src, lda, trans_a, false}, bo{b_src, ldb, trans_b, false};
+  if (pack_a) {
+    sgemm_pack_a(plan, a_src, lda, trans_a, pa.data());
+    ao = {pa.data(), 0, false, true};
+  }
+  if (pack_b) {
+    sgemm_pack_b(plan, b_src, ldb, trans_b, 1.f, pb.data());
+    bo = {pb.data(), 0, false, true};
+  }
+  Scratch scratch(plan.scratch_bytes());
+  std::vector<float> c(static_cast<size_t>(p.m * p.n), std::nanf(""));
+  sgemm_run(plan, ao, bo, c.data(), p.n, p.ep, scratch.get(), pool);
+  return c;
+}
+
+std::vector<float> run_ref(const Problem& p) {
+  std::vector<float> c(static_cast<size_t>(p.m * p.n));
+  sgemm_ref(p.m, p.n, p.k, p.a.data(), p.k, p.b.data(), p.n, c.data(), p.n, p.ep);
+  return c;
+}
+
+class SgemmIsaTest : public ::testing::TestWithParam<IsaLevel> {
+ public:
+  static const char* isa_name_local(IsaLevel i) {
+    switch (i) {
+      case IsaLevel::kScalar: return "scalar";
+      case IsaLevel::kAvx2: return "avx2";
+      case IsaLevel::kAvx512: return "avx512";
+      case IsaLevel::kNeon: return "neon";
+    }
+    return "?";
+  }
+
+ protected:
+  void SetUp() override {
+    if (!cpu_runs(GetParam())) GTEST_SKIP() << "this CPU (or build) lacks " << isa_name_local(GetParam());
+  }
+};
+
+TEST_P(SgemmIsaTest, RandomShapesAllEpiloguesAllOperandForms) {
+  std::mt19937 rng(1234 + static_cast<unsigned>(GetParam()));
+  std::uniform_int_distribution<int64_t> dim(1, 130);
+  ThreadPool pool(2);
+  for (int iter = 0; iter < 40; ++iter) {
+    const int64_t m = dim(rng), n = dim(rng), k = dim(rng);
+    const Ep e = kAllEps[iter % 7];
+    const Problem p = make_problem(m, n, k, e, rng);
+    const auto want = run_ref(p);
+    const bool pack_a = (iter & 1) != 0, pack_b = (iter & 2) != 0;
+    const bool trans_a = (iter & 4) != 0, trans_b = (iter & 8) != 0;
+    const std::string what = "m=" + std::to_string(m) + " n=" + std::to_string(n) + " k=" + std::to_string(k) +
+                             " ep=" + std::to_string(static_cast<int>(e)) + " pa=" + std::to_string(pack_a) +
+                             " pb=" + std::to_string(pack_b) + " ta=" + std::to_string(trans_a) +
+                             " tb=" + std::to_string(trans_b);
+    const auto one = run_driver(GetParam(), p, pack_a, pack_b, trans_a, trans_b, 1, nullptr);
+    expect_close(one, want, k, what);
+    const auto two = run_driver(GetParam(), p, pack_a, pack_b, trans_a, trans_b, 2, &pool);
+    EXPECT_EQ(0, std::memcmp(one.data(), two.data(), one.size() * sizeof(float))) << "threads changed bits: " << what;
+  }
+}
+
+TEST_P(SgemmIsaTest, PrimesAndTileEdges) {
+  std::mt19937 rng(99);
+  const SgemmUkernel& uk = sgemm_ukernel(GetParam());
+  const int64_t mr = uk.mr, nr = uk.nr;
+  // Around one tile and one K block, plus primes that leave ragged edges everywhere.
+  const int64_t ms[] = {1, mr - 1, mr, mr + 1, 2 * mr + 3, 37, 131};
+  const int64_t ns[] = {1, nr - 1, nr, nr + 1, 2 * nr + 1, 53, 127};
+  const int64_t ks[] = {1, 2, 7, 127, 129, 257, 521};
+  ThreadPool pool(2);
+  int idx = 0;
+  for (int64_t m : ms)
+    for (int64_t n : ns) {
+      const int64_t k = ks[idx % 7];
+      const Ep e = kAllEps[idx % 7];
+      ++idx;
+      if (m < 1 || n < 1) continue;
+      const Problem p = make_problem(m, n, k, e, rng);
+      const auto want = run_ref(p);
+      const std::string what = "m=" + std::to_string(m) + " n=" + std::to_string(n) + " k=" + std::to_string(k);
+      expect_close(run_driver(GetParam(), p, idx % 2 == 0, idx % 3 != 0, false, false, 2, &pool), want, k, what);
+    }
+}
+
+TEST_P(SgemmIsaTest, ModelShapes) {
+  std::mt19937 rng(7);
+  ThreadPool pool(2);
+  // 1x1 conv 1024->256 @30x40 (A = packed weights, B = activations), and a
+  // ViT linear (A = activations, B = packed weights).
+  {
+    const Problem p = make_problem(256, 1200, 1024, Ep::kAll, rng);
+    expect_close(run_driver(GetParam(), p, true, false, false, false, 2, &pool), run_ref(p), 1024, "conv1x1");
+  }
+  {
+    const Problem p = make_problem(197, 768, 768, Ep::kColBias, rng);
+    expect_close(run_driver(GetParam(), p, false, true, false, false, 2, &pool), run_ref(p), 768, "vit");
+  }
+}
+
+TEST_P(SgemmIsaTest, EmptyReductionIsEpilogueOfZero) {
+  std::mt19937 rng(5);
+  Problem p = make_problem(3, 5, 1, Ep::kAll, rng);
+  p.k = 0;
+  const SgemmPlan plan = sgemm_plan(GetParam(), nullptr, 3, 5, 0, 1);
+  std::vector<float> c(15);
+  sgemm_run(plan, {p.a.data(), 0, false, false}, {p.b.data(), 5, false, false}, c.data(), 5, p.ep, nullptr,
+            nullptr);
+  const auto want = run_ref(p);
+  for (size_t i = 0; i < c.size(); ++i) EXPECT_FLOAT_EQ(c[i], want[i]);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllIsas, SgemmIsaTest,
+                         ::testing::Values(IsaLevel::kScalar, IsaLevel::kAvx2, IsaLevel::kAvx512, IsaLevel::kNeon),
+                         [](const ::testing::TestParamInfo<IsaLevel>& i) {
+                           return std::string(SgemmIsaTest::isa_name_local(i.param));
+                         });
+
+// ---- op-level fast paths: the kernel create() picks for config.isa vs kScalar ----
+
+struct OpHarness {
+  Node node;
+  std::vector<std::unique_ptr<TensorInfo>> ins;
+  std::vector<std::vector<float>> data;
+  std::unique_ptr<TensorInfo> out = std::make_unique<TensorInfo>();
+
+  void add(const Shape& s, std::vector<float> v, bool constant) {
+    auto t = std::make_unique<TensorInfo>();
+    t->name = "in" + std::to_string(ins.size());
+    t->dtype = DType::kFloat32;
+    t->shape = s;
+    t->kind = constant ? TensorKind::kConstant : TensorKind::kInput;
+    data.push_back(std::move(v));
+    if (constant) t->data = reinterpret_cast<const std::byte*>(data.back().data());
+    ins.push_back(std::move(t));
+  }
+  // infer + create(config) + run; returns the output and the kernel's name.
+  std::vector<float> run(IsaLevel isa, int threads, std::string* kernel_name) {
+    std::vector<const TensorInfo*> in_ptrs;
+    for (auto& t : ins) in_ptrs.push_back(t.get());
+    TensorInfo* outs[] = {out.get()};
+    node.inputs.assign(ins.size(), 0);
+    node.outputs.assign(1, 0);
+    NodeView v{node, in_ptrs, outs};
+    const OpDef* def = find_op_def(node.op);
+    EXPECT_TRUE(def->infer(v).ok());
+    KernelConfig cfg;
+    cfg.num_threads = threads;
+    cfg.isa = isa;
+    auto k = def->create(v, cfg);
+    EXPECT_TRUE(k.ok());
+    if (!k.ok()) return {};
+    *kernel_name = (*k)->name();
+    std::vector<TensorRef> in_refs(ins.size());
+    for (size_t i = 0; i < ins.size(); ++i) in_refs[i] = {DType::kFloat32, ins[i]->shape, data[i].data()};
+    std::vector<float> y(static_cast<size_t>(out->shape.numel()), std::nanf(""));
+    TensorRef out_ref{DType::kFloat32, out->shape, y.data()};
+    Scratch scratch((*k)->scratch_bytes());
+    ThreadPool pool(threads);
+    KernelArgs args;
+    args.inputs = in_refs;
+    args.outputs = std::span<const TensorRef>(&out_ref, 1);
+    args.scratch = scratch.get();
+    args.pool = &pool;
+    EXPECT_TRUE((*k)->run(args).ok());
+    return y;
+  }
+};
+
+double cosine(const std::vector<float>& x, const std::vector<float>& y) {
+  double xy = 0, xx = 0, yy = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    xy += static_cast<double>(x[i]) * y[i];
+    xx += static_cast<double>(x[i]) * x[i];
+    yy += static_cast<double>(y[i]) * y[i];
+  }
+  return xy / std::sqrt(xx * yy);
+}
+
+class FastOpTest : public SgemmIsaTest {
+ protected:
+  void SetUp() override {
+    SgemmIsaTest::SetUp();
+    if (GetParam() == IsaLevel::kScalar) GTEST_SKIP() << "kScalar selects the reference kernels";
+  }
+  void compare(OpHarness& h, const char* expect_prefix) {
+    std::string ref_name, fast_name;
+    const auto want = h.run(IsaLevel::kScalar, 1, &ref_name);
+    const auto got = h.run(GetParam(), 2, &fast_name);
+    ASSERT_EQ(got.size(), want.size());
+    EXPECT_EQ(fast_name.rfind(expect_prefix, 0), 0u) << fast_name;
+    EXPECT_NE(fast_name, ref_name);
+    EXPECT_GE(cosine(got, want), 0.99999);
+    double max_err = 0;
+    for (size_t i = 0; i < got.size(); ++i) max_err = std::max(max_err, std::fabs(double(got[i]) - want[i]));
+    EXPECT_LT(max_err, 1e-3);
+  }
+};
+
+TEST_P(FastOpTest, Conv1x1WithResidualAndEveryActivation) {
+  std::mt19937 rng(11);
+  for (const char* act : {"", "relu", "clip", "hardswish"}) {
+    OpHarness h;
+    h.node.op = OpType::kConv;
+    if (std::string(act).size()) h.node.set_attr_string("activation", act);
+    if (std::string(act) == "clip") {
+      h.node.set_attr_float("clip_min", -0.25f);
+      h.node.set_attr_float("clip_max", 0.5f);
+    }
+    const int64_t n = 2, c = 37, oc = 21, hh = 7, ww = 9;
+    h.add(Shape{n, c, hh, ww}, randv(static_cast<size_t>(n * c * hh * ww), rng), false);
+    h.add(Shape{oc, c, 1, 1}, randv(static_cast<size_t>(oc * c), rng), true);
+    h.add(Shape{oc}, randv(static_cast<size_t>(oc), rng), true);
+    h.add(Shape{n, oc, hh, ww}, randv(static_cast<size_t>(n * oc * hh * ww), rng), false);
+    compare(h, "conv_f32_1x1__");
+  }
+}
+
+TEST_P(FastOpTest, Conv3x3StaysOnReference) {
+  std::mt19937 rng(12);
+  OpHarness h;
+  h.node.op = OpType::kConv;
+  h.node.set_attr_ints("pads", {1, 1, 1, 1});
+  h.add(Shape{1, 4, 5, 5}, randv(100, rng), false);
+  h.add(Shape{3, 4, 3, 3}, randv(108, rng), true);
+  std::string name;
+  h.run(GetParam(), 1, &name);
+  EXPECT_EQ(name, "conv_f32_ref");
+}
+
+TEST_P(FastOpTest, MatMulConstantB) {
+  std::mt19937 rng(13);
+  OpHarness h;
+  h.node.op = OpType::kMatMul;
+  h.add(Shape{2, 29, 67}, randv(2 * 29 * 67, rng), false);
+  h.add(Shape{67, 50}, randv(67 * 50, rng), true);
+  compare(h, "matmul_f32__");
+}
+
+TEST_P(FastOpTest, GemmConstantBTransposesAlphaBeta) {
+  std::mt19937 rng(14);
+  for (int variant = 0; variant < 4; ++variant) {
+    OpHarness h;
+    h.node.op = OpType::kGemm;
+    const bool ta = (variant & 1) != 0, tb = (variant & 2) != 0;
+    const int64_t m = 13, k = 70, n = 33;
+    h.node.set_attr_int("transA", ta);
+    h.node.set_attr_int("transB", tb);
+    h.node.set_attr_float("alpha", 0.5f);
+    h.node.set_attr_float("beta", variant == 3 ? 1.f : 2.f);
+    h.add(ta ? Shape{k, m} : Shape{m, k}, randv(static_cast<size_t>(m * k), rng), false);
+    h.add(tb ? Shape{n, k} : Shape{k, n}, randv(static_cast<size_t>(k * n), rng), true);
+    if (variant == 3)
+      h.add(Shape{m, n}, randv(static_cast<size_t>(m * n), rng), false);  // full C, beta 1: residual
+    else
+      h.add(Shape{n}, randv(static_cast<size_t>(n), rng), true);  // bias row, beta 2
+    compare(h, "gemm_f32__");
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllIsas, FastOpTest,
+                         ::testing::Values(IsaLevel::kScalar, IsaLevel::kAvx2, IsaLevel::kAvx512, IsaLevel::kNeon),
+                         [](const ::testing::TestParamInfo<IsaLevel>& i) {
+                           return std::string(SgemmIsaTest::isa_name_local(i.param));
+                         });
+
+}  // namespace
+}  // namespace synet
