@@ -12,8 +12,14 @@ float resize_source_coord(ResizeCoord coord, int64_t x, int64_t in, int64_t out,
   switch (coord) {
     case ResizeCoord::kHalfPixel: return (xf + 0.5f) / scale - 0.5f;
     case ResizeCoord::kPytorchHalfPixel: return out > 1 ? (xf + 0.5f) / scale - 0.5f : 0.f;
-    case ResizeCoord::kAlignCorners:
-      return out == 1 ? 0.f : xf * static_cast<float>(in - 1) / static_cast<float>(out - 1);
+    case ResizeCoord::kAlignCorners: {
+      // ONNX's length_resized is in * scale, unrounded, when scales are given
+      // (and exactly `out` when sizes are): a 0.6x downsample of 4 divides by
+      // 1.4, not by the rounded output size 2 - 1.
+      (void)out;
+      const float len = static_cast<float>(in) * scale;
+      return len <= 1.f ? 0.f : xf * static_cast<float>(in - 1) / (len - 1.f);
+    }
     case ResizeCoord::kAsymmetric: return xf / scale;
     case ResizeCoord::kTfHalfPixelForNn: return (xf + 0.5f) / scale;
   }

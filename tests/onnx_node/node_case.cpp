@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <span>
 #include <sstream>
 #include <vector>
 
@@ -59,6 +60,46 @@ Expected<std::vector<DecodedTensor>> read_tensors(const fs::path& dir, const cha
   std::vector<DecodedTensor> out;
   for (size_t k = 0; k < ids.size(); ++k) out.push_back({names[k], &scratch->tensors[static_cast<size_t>(ids[k])]});
   return out;
+}
+
+// ONNX lets shape parameters (Reshape's shape, Slice's starts, Resize's
+// scales, ...) be graph inputs; a deployed SyNeT-RT model has them folded into
+// constants at convert time, as `synet convert` requires. For single-node tests
+// with one data set, such inputs are turned into initializers holding the test
+// data, so the op itself is still tested. Returns how many were frozen.
+int freeze_shape_parameters(onnx::ModelProto* proto, const fs::path& set_dir) {
+  struct ParamInputs {
+    const char* op;
+    std::vector<int> inputs;
+  };
+  static const ParamInputs kParams[] = {
+      {"Reshape", {1}},     {"Slice", {1, 2, 3, 4}}, {"Unsqueeze", {1}},  {"Squeeze", {1}},
+      {"ReduceSum", {1}},   {"ReduceMean", {1}},     {"ReduceMax", {1}},  {"ReduceL2", {1}},
+      {"Pad", {1, 2, 3}},   {"Expand", {1}},         {"Split", {1}},      {"Resize", {1, 2, 3}},
+      {"ConstantOfShape", {0}}, {"Range", {0, 1, 2}},
+  };
+  onnx::GraphProto* g = proto->mutable_graph();
+  if (g->node_size() != 1) return 0;
+  const onnx::NodeProto& node = g->node(0);
+  const ParamInputs* params = nullptr;
+  for (const auto& p : kParams)
+    if (node.op_type() == p.op) params = &p;
+  if (params == nullptr) return 0;
+  int frozen = 0;
+  for (int gi = g->input_size() - 1; gi >= 0; --gi) {
+    const std::string name = g->input(gi).name();
+    bool is_param = false;
+    for (int k : params->inputs)
+      if (k < node.input_size() && node.input(k) == name) is_param = true;
+    if (!is_param) continue;
+    onnx::TensorProto t;
+    if (!read_proto(set_dir / ("input_" + std::to_string(gi) + ".pb"), &t)) continue;
+    t.set_name(name);
+    *g->add_initializer() = t;
+    g->mutable_input()->DeleteSubrange(gi, 1);
+    ++frozen;
+  }
+  return frozen;
 }
 
 std::string compare_output(const std::string& name, const TensorView& got, const TensorInfo& want,
@@ -159,10 +200,18 @@ CaseOutcome run_node_case(const std::string& case_dir, const CaseOptions& option
   auto in0 = read_tensors(sets[0], "input", &first_inputs);
   if (!in0.ok()) return from_status(in0.status(), "reading inputs");
   ImportOptions iopt;
-  for (size_t j = 0; j < in0->size() && j < static_cast<size_t>(proto.graph().input_size()); ++j)
-    iopt.input_shapes.emplace_back(proto.graph().input(static_cast<int>(j)).name(), (*in0)[j].info->shape);
+  const onnx::ModelProto original = proto;  // input order of the data files
+  if (sets.size() == 1) freeze_shape_parameters(&proto, sets[0]);
+  for (size_t j = 0; j < in0->size() && j < static_cast<size_t>(original.graph().input_size()); ++j) {
+    const std::string& name = original.graph().input(static_cast<int>(j)).name();
+    const bool still_input = std::any_of(proto.graph().input().begin(), proto.graph().input().end(),
+                                         [&](const onnx::ValueInfoProto& vi) { return vi.name() == name; });
+    if (still_input) iopt.input_shapes.emplace_back(name, (*in0)[j].info->shape);
+  }
 
-  auto graph = import_onnx_file((dir / "model.onnx").string(), iopt);
+  std::string bytes;
+  if (!proto.SerializeToString(&bytes)) return outcome(CaseResult::kFail, "cannot re-serialize model.onnx");
+  auto graph = import_onnx_bytes(std::span<const std::byte>(reinterpret_cast<const std::byte*>(bytes.data()), bytes.size()), iopt);
   if (!graph.ok()) return from_status(graph.status(), "import");
   auto model = Model::from_graph(std::move(*graph));
   if (!model.ok()) return from_status(model.status(), "Model::from_graph");
@@ -182,8 +231,8 @@ CaseOutcome run_node_case(const std::string& case_dir, const CaseOptions& option
 
     for (size_t j = 0; j < inputs->size(); ++j) {
       const DecodedTensor& in = (*inputs)[j];
-      std::string name = j < static_cast<size_t>(proto.graph().input_size())
-                             ? proto.graph().input(static_cast<int>(j)).name()
+      std::string name = j < static_cast<size_t>(original.graph().input_size())
+                             ? original.graph().input(static_cast<int>(j)).name()
                              : in.name;
       const auto& model_inputs = (*model)->inputs();
       // The importer may drop an input no output depends on; nothing to bind then.

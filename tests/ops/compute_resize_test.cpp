@@ -54,7 +54,12 @@ TEST(ComputeResize, HandValuesFromPyTorch) {
 double src_coord(const std::string& coord, int64_t x, int64_t in, int64_t out, double scale) {
   if (coord == "half_pixel") return (x + 0.5) / scale - 0.5;
   if (coord == "pytorch_half_pixel") return out > 1 ? (x + 0.5) / scale - 0.5 : 0.0;
-  if (coord == "align_corners") return out == 1 ? 0.0 : x * static_cast<double>(in - 1) / static_cast<double>(out - 1);
+  // ONNX: length_resized = in * scale (unrounded when scales are given).
+  if (coord == "align_corners") {
+    (void)out;
+    const double len = static_cast<double>(in) * scale;
+    return len <= 1.0 ? 0.0 : x * static_cast<double>(in - 1) / (len - 1.0);
+  }
   return x / scale;  // asymmetric
 }
 
