@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "model_source.h"
 #include "npy.h"
+#include "npy_inputs.h"
 
 namespace synet::cli {
 
@@ -80,38 +81,10 @@ int cmd_infer(int argc, char** argv) {
     return 1;
   }
   const auto& inputs = (*model)->inputs();
-  std::vector<bool> fed(inputs.size(), false);
-  for (const std::string& spec : args.all("--input")) {
-    std::string name, path;
-    if (auto eq = spec.find('='); eq != std::string::npos) {
-      name = spec.substr(0, eq);
-      path = spec.substr(eq + 1);
-    } else if (inputs.size() == 1) {
-      name = inputs[0].name;
-      path = spec;
-    } else {
-      std::fprintf(stderr, "synet infer: the model has %zu inputs; write --input NAME=FILE.npy\n", inputs.size());
-      return 2;
-    }
-    auto view = (*session)->input(name);
-    if (!view.ok()) {
-      std::fprintf(stderr, "synet infer: %s\n", view.status().to_string().c_str());
-      return 2;
-    }
-    auto arr = read_npy(path);
-    if (!arr.ok()) {
-      std::fprintf(stderr, "synet infer: %s\n", arr.status().to_string().c_str());
-      return 1;
-    }
-    if (arr->dtype != view->dtype || arr->shape != view->shape) {
-      std::fprintf(stderr, "synet infer: '%s' holds %s %s but input '%s' is %s %s\n", path.c_str(),
-                   dtype_name(arr->dtype), arr->shape.to_string().c_str(), name.c_str(), dtype_name(view->dtype),
-                   view->shape.to_string().c_str());
-      return 1;
-    }
-    std::memcpy(view->ptr, arr->data.data(), view->nbytes());
-    for (size_t i = 0; i < inputs.size(); ++i)
-      if (inputs[i].name == name) fed[i] = true;
+  std::vector<bool> fed;
+  if (!load_npy_inputs(**session, **model, args.all("--input"), &fed, &err)) {
+    std::fprintf(stderr, "synet infer: %s\n", err.c_str());
+    return 1;
   }
   for (size_t i = 0; i < inputs.size(); ++i) {
     if (!fed[i]) {

@@ -11,16 +11,6 @@ namespace synet::cli {
 
 namespace {
 
-uint64_t node_macs(const Graph& g, const Node& node) {
-  const OpDef* def = find_op_def(node.op);
-  if (def == nullptr || def->macs == nullptr) return 0;
-  std::vector<const TensorInfo*> ins;
-  std::vector<TensorInfo*> outs;
-  for (int32_t t : node.inputs) ins.push_back(t < 0 ? nullptr : &g.tensors[static_cast<size_t>(t)]);
-  for (int32_t t : node.outputs) outs.push_back(const_cast<TensorInfo*>(&g.tensors[static_cast<size_t>(t)]));
-  return def->macs(NodeView{node, ins, outs});
-}
-
 std::string mb(size_t bytes) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.2f MB", static_cast<double>(bytes) / 1e6);

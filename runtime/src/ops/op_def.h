@@ -96,6 +96,10 @@ struct OpDef {
 // nullptr for an OpType with no definition.
 const OpDef* find_op_def(OpType op);
 
+// Multiply-accumulates of one run of `node` in `graph` (0 when the op does not
+// count them), for `synet inspect` and profiles.
+uint64_t node_macs(const Graph& graph, const Node& node);
+
 // Each table lists the OpDefs implemented in one group of files; find_op_def
 // searches them all. New groups add a function here and in op_registry.cpp.
 std::span<const OpDef> compute_op_defs();   // conv, pooling, matmul, norm, reduce, resize, softmax
