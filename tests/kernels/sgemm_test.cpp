@@ -4,6 +4,8 @@
 // the Conv / MatMul / Gemm fast paths against the scalar op kernels.
 #include <gtest/gtest.h>
 
+#include <ostream>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -19,6 +21,10 @@
 #include "thread_pool.h"
 
 namespace synet {
+
+// Readable parameters in gtest/ctest listings ("avx512", not raw bytes).
+static void PrintTo(IsaLevel isa, std::ostream* os) { *os << isa_name(isa); }
+
 namespace {
 
 // Until platform/cpu_features.cpp links everywhere, ask the compiler runtime.
