@@ -139,6 +139,15 @@ std::vector<float> run_ref(const Problem& p) {
   return c;
 }
 
+// Only the kernel sets this CPU and build can run are instantiated, so the
+// listing shows what was really tested instead of a column of skips.
+std::vector<IsaLevel> runnable_isas(bool include_scalar) {
+  std::vector<IsaLevel> out;
+  for (IsaLevel i : {IsaLevel::kScalar, IsaLevel::kAvx2, IsaLevel::kAvx512, IsaLevel::kNeon})
+    if (cpu_runs(i) && (include_scalar || i != IsaLevel::kScalar)) out.push_back(i);
+  return out;
+}
+
 class SgemmIsaTest : public ::testing::TestWithParam<IsaLevel> {
  public:
   static const char* isa_name_local(IsaLevel i) {
@@ -229,8 +238,7 @@ TEST_P(SgemmIsaTest, EmptyReductionIsEpilogueOfZero) {
   for (size_t i = 0; i < c.size(); ++i) EXPECT_FLOAT_EQ(c[i], want[i]);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllIsas, SgemmIsaTest,
-                         ::testing::Values(IsaLevel::kScalar, IsaLevel::kAvx2, IsaLevel::kAvx512, IsaLevel::kNeon),
+INSTANTIATE_TEST_SUITE_P(AllIsas, SgemmIsaTest, ::testing::ValuesIn(runnable_isas(true)),
                          [](const ::testing::TestParamInfo<IsaLevel>& i) {
                            return std::string(SgemmIsaTest::isa_name_local(i.param));
                          });
@@ -377,8 +385,9 @@ TEST_P(FastOpTest, GemmConstantBTransposesAlphaBeta) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(AllIsas, FastOpTest,
-                         ::testing::Values(IsaLevel::kScalar, IsaLevel::kAvx2, IsaLevel::kAvx512, IsaLevel::kNeon),
+// A CPU with no SIMD set has nothing to compare here.
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(FastOpTest);
+INSTANTIATE_TEST_SUITE_P(AllIsas, FastOpTest, ::testing::ValuesIn(runnable_isas(false)),
                          [](const ::testing::TestParamInfo<IsaLevel>& i) {
                            return std::string(SgemmIsaTest::isa_name_local(i.param));
                          });

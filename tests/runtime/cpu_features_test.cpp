@@ -155,10 +155,15 @@ TEST(CpuFeatures, SummaryNamesIsaAndCaches) {
 // The aarch64 CI script runs under qemu with and without dotprod and says
 // what it expects here, e.g. SYNET_TEST_EXPECT_ISA="neon (dotprod)".
 TEST(CpuFeatures, MatchesExpectationFromEnvironment) {
+  // The aarch64 script sets SYNET_TEST_EXPECT_ISA ("neon (dotprod)" / "neon");
+  // elsewhere the summary must at least agree with best_isa().
   const char* expect = std::getenv("SYNET_TEST_EXPECT_ISA");
-  if (expect == nullptr || expect[0] == '\0') GTEST_SKIP() << "SYNET_TEST_EXPECT_ISA not set";
   const std::string s = cpu_features().summary();
-  EXPECT_EQ(s.substr(0, s.find(',')), expect) << s;
+  if (expect != nullptr && expect[0] != '\0') {
+    EXPECT_EQ(s.substr(0, s.find(',')), expect) << s;
+  } else {
+    EXPECT_EQ(s.rfind(isa_name(best_isa(cpu_features())), 0), 0u) << s;
+  }
 }
 
 TEST(CpuFeatures, ParseCacheSize) {
