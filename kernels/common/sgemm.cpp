@@ -124,6 +124,9 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
         const float* b_panel;
         if (b.packed) {
           b_panel = b.data + q * k * nr + k0 * nr;
+        } else if (b.pack_b != nullptr) {
+          b.pack_b(b.pack_ctx, q * nr, k0, kc, nr, buf_b);
+          b_panel = buf_b;
         } else {
           pack_b_panel(b.data, b.ld, b.trans, 1.f, n, q * nr, k0, kc, nr, buf_b);
           b_panel = buf_b;
@@ -199,6 +202,14 @@ void sgemm_pack_b(const SgemmPlan& plan, const float* b, int64_t ldb, bool trans
   const int nr = plan.uk.nr;
   for (int64_t q = 0; q < ceil_div(plan.n, nr); ++q)
     pack_b_panel(b, ldb, trans, scale, plan.n, q * nr, 0, plan.k, nr, dst + q * plan.k * nr);
+}
+
+size_t sgemm_slot_bytes(const SgemmPlan& plan) { return slot_floats(plan) * sizeof(float); }
+
+void sgemm_run_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
+                     const SgemmEpilogue& ep, void* slot, int64_t p0, int64_t p1, int64_t q0, int64_t q1) {
+  if (plan.m <= 0 || plan.n <= 0 || plan.k <= 0 || p0 >= p1 || q0 >= q1) return;
+  compute_range(plan, a, b, c, ldc, ep, static_cast<float*>(slot), p0, p1, q0, q1);
 }
 
 void sgemm_run(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,

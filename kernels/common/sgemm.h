@@ -64,16 +64,34 @@ SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n,
 void sgemm_pack_a(const SgemmPlan& plan, const float* a, int64_t lda, bool trans, float* dst);
 void sgemm_pack_b(const SgemmPlan& plan, const float* b, int64_t ldb, bool trans, float scale, float* dst);
 
+// Fills one B panel: columns [col0, col0+nr) x k [k0, k0+kc) as [k][nr],
+// zero past column N. Lets a caller form B on the fly (implicit-GEMM
+// convolution packs im2col columns straight into the panel, so the im2col
+// matrix never exists).
+using SgemmPackBFn = void (*)(const void* ctx, int64_t col0, int64_t k0, int64_t kc, int nr, float* dst);
+
 struct SgemmOperand {
   const float* data = nullptr;
   int64_t ld = 0;        // raw operands only
   bool trans = false;    // raw operands only
   bool packed = false;   // data is the output of sgemm_pack_a / sgemm_pack_b
+  // B only: when set, the driver calls pack_b(pack_ctx, ...) instead of
+  // reading `data` (which is then unused).
+  SgemmPackBFn pack_b = nullptr;
+  const void* pack_ctx = nullptr;
 };
 
 // Never allocates; scratch holds plan.scratch_bytes() (64-byte aligned).
 void sgemm_run(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
                const SgemmEpilogue& ep, void* scratch, ThreadPool* pool);
+
+// One thread's share: M panels [p0, p1) x N panels [q0, q1) (panels of MR
+// rows / NR columns), all of K, on the calling thread. `slot` holds
+// slot_bytes() (64-byte aligned); for callers that run their own
+// parallel_for over several GEMMs at once (Winograd's 36).
+size_t sgemm_slot_bytes(const SgemmPlan& plan);
+void sgemm_run_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
+                     const SgemmEpilogue& ep, void* slot, int64_t p0, int64_t p1, int64_t q0, int64_t q1);
 
 // 64-byte aligned float storage for packed weights (owned by a kernel).
 struct AlignedFloats {

@@ -19,43 +19,17 @@
 #include "ops/op_def.h"
 #include "ref/sgemm_ref.h"
 #include "thread_pool.h"
+#include "kernel_test_util.h"
 
 namespace synet {
 
-// Readable parameters in gtest/ctest listings ("avx512", not raw bytes).
-static void PrintTo(IsaLevel isa, std::ostream* os) { *os << isa_name(isa); }
 
 namespace {
 
-// Until platform/cpu_features.cpp links everywhere, ask the compiler runtime.
-bool cpu_runs(IsaLevel isa) {
-  switch (isa) {
-    case IsaLevel::kScalar: return true;
-#if defined(SYNET_HAVE_X86_KERNELS)
-    case IsaLevel::kAvx2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-    case IsaLevel::kAvx512:
-      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-             __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
-#endif
-#if defined(SYNET_HAVE_NEON_KERNELS)
-    case IsaLevel::kNeon: return true;
-#endif
-    default: return false;
-  }
-}
+using namespace test;  // NOLINT(google-build-using-namespace)
 
-std::vector<float> randv(size_t n, std::mt19937& rng, float lo = -1.f, float hi = 1.f) {
-  std::uniform_real_distribution<float> d(lo, hi);
-  std::vector<float> v(n);
-  for (float& x : v) x = d(rng);
-  return v;
-}
 
-struct Scratch {
-  explicit Scratch(size_t bytes) : buf(bytes / sizeof(float) + 16) {}
-  void* get() { return buf.data(); }
-  std::vector<float> buf;  // std::vector<float> is 16-byte aligned; kernels use unaligned loads
-};
+
 
 enum class Ep { kNone, kRowBias, kColBias, kResidualRelu, kClip, kHardSwish, kAll };
 const Ep kAllEps[] = {Ep::kNone, Ep::kRowBias, Ep::kColBias, Ep::kResidualRelu, Ep::kClip, Ep::kHardSwish, Ep::kAll};
@@ -139,14 +113,6 @@ std::vector<float> run_ref(const Problem& p) {
   return c;
 }
 
-// Only the kernel sets this CPU and build can run are instantiated, so the
-// listing shows what was really tested instead of a column of skips.
-std::vector<IsaLevel> runnable_isas(bool include_scalar) {
-  std::vector<IsaLevel> out;
-  for (IsaLevel i : {IsaLevel::kScalar, IsaLevel::kAvx2, IsaLevel::kAvx512, IsaLevel::kNeon})
-    if (cpu_runs(i) && (include_scalar || i != IsaLevel::kScalar)) out.push_back(i);
-  return out;
-}
 
 class SgemmIsaTest : public ::testing::TestWithParam<IsaLevel> {
  public:
@@ -245,64 +211,7 @@ INSTANTIATE_TEST_SUITE_P(AllIsas, SgemmIsaTest, ::testing::ValuesIn(runnable_isa
 
 // ---- op-level fast paths: the kernel create() picks for config.isa vs kScalar ----
 
-struct OpHarness {
-  Node node;
-  std::vector<std::unique_ptr<TensorInfo>> ins;
-  std::vector<std::vector<float>> data;
-  std::unique_ptr<TensorInfo> out = std::make_unique<TensorInfo>();
 
-  void add(const Shape& s, std::vector<float> v, bool constant) {
-    auto t = std::make_unique<TensorInfo>();
-    t->name = "in" + std::to_string(ins.size());
-    t->dtype = DType::kFloat32;
-    t->shape = s;
-    t->kind = constant ? TensorKind::kConstant : TensorKind::kInput;
-    data.push_back(std::move(v));
-    if (constant) t->data = reinterpret_cast<const std::byte*>(data.back().data());
-    ins.push_back(std::move(t));
-  }
-  // infer + create(config) + run; returns the output and the kernel's name.
-  std::vector<float> run(IsaLevel isa, int threads, std::string* kernel_name) {
-    std::vector<const TensorInfo*> in_ptrs;
-    for (auto& t : ins) in_ptrs.push_back(t.get());
-    TensorInfo* outs[] = {out.get()};
-    node.inputs.assign(ins.size(), 0);
-    node.outputs.assign(1, 0);
-    NodeView v{node, in_ptrs, outs};
-    const OpDef* def = find_op_def(node.op);
-    EXPECT_TRUE(def->infer(v).ok());
-    KernelConfig cfg;
-    cfg.num_threads = threads;
-    cfg.isa = isa;
-    auto k = def->create(v, cfg);
-    EXPECT_TRUE(k.ok());
-    if (!k.ok()) return {};
-    *kernel_name = (*k)->name();
-    std::vector<TensorRef> in_refs(ins.size());
-    for (size_t i = 0; i < ins.size(); ++i) in_refs[i] = {DType::kFloat32, ins[i]->shape, data[i].data()};
-    std::vector<float> y(static_cast<size_t>(out->shape.numel()), std::nanf(""));
-    TensorRef out_ref{DType::kFloat32, out->shape, y.data()};
-    Scratch scratch((*k)->scratch_bytes());
-    ThreadPool pool(threads);
-    KernelArgs args;
-    args.inputs = in_refs;
-    args.outputs = std::span<const TensorRef>(&out_ref, 1);
-    args.scratch = scratch.get();
-    args.pool = &pool;
-    EXPECT_TRUE((*k)->run(args).ok());
-    return y;
-  }
-};
-
-double cosine(const std::vector<float>& x, const std::vector<float>& y) {
-  double xy = 0, xx = 0, yy = 0;
-  for (size_t i = 0; i < x.size(); ++i) {
-    xy += static_cast<double>(x[i]) * y[i];
-    xx += static_cast<double>(x[i]) * x[i];
-    yy += static_cast<double>(y[i]) * y[i];
-  }
-  return xy / std::sqrt(xx * yy);
-}
 
 class FastOpTest : public SgemmIsaTest {
  protected:
@@ -341,18 +250,6 @@ TEST_P(FastOpTest, Conv1x1WithResidualAndEveryActivation) {
     h.add(Shape{n, oc, hh, ww}, randv(static_cast<size_t>(n * oc * hh * ww), rng), false);
     compare(h, "conv_f32_1x1__");
   }
-}
-
-TEST_P(FastOpTest, Conv3x3StaysOnReference) {
-  std::mt19937 rng(12);
-  OpHarness h;
-  h.node.op = OpType::kConv;
-  h.node.set_attr_ints("pads", {1, 1, 1, 1});
-  h.add(Shape{1, 4, 5, 5}, randv(100, rng), false);
-  h.add(Shape{3, 4, 3, 3}, randv(108, rng), true);
-  std::string name;
-  h.run(GetParam(), 1, &name);
-  EXPECT_EQ(name, "conv_f32_ref");
 }
 
 TEST_P(FastOpTest, MatMulConstantB) {

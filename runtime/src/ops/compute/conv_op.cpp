@@ -8,7 +8,7 @@
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
 #include "ops/compute/spatial.h"
-#include "common/sgemm.h"
+#include "ops/compute/conv_fast.h"
 #include "ref/conv_ref.h"
 #include "str_cat.h"
 
@@ -126,48 +126,6 @@ class ConvKernel final : public Kernel {
   ConvParams p_;
 };
 
-// 1x1, stride 1, no padding, one group: per image Y[oc, hw] = W[oc, ic] · X[ic, hw]
-// with bias per row and the residual / activation fused into the GEMM's tile
-// store. W is packed once here; X is packed block by block per run into scratch.
-class ConvGemmKernel final : public Kernel {
- public:
-  ConvGemmKernel(const ConvParams& p, const SgemmPlan& plan, AlignedFloats w)
-      : p_(p), plan_(plan), w_(std::move(w)), name_(std::string("conv_f32_1x1__") + plan.uk.name) {}
-  size_t scratch_bytes() const override { return plan_.scratch_bytes(); }
-  const char* name() const override { return name_.c_str(); }
-  Status run(const KernelArgs& a) override {
-    const float* x = a.inputs[0].as<const float>();
-    const float* bias = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
-    const float* residual = a.inputs.size() > 3 ? a.inputs[3].as<const float>() : nullptr;
-    float* y = a.outputs[0].as<float>();
-    const int64_t hw = p_.in_h * p_.in_w;
-    SgemmOperand wa{w_.data(), 0, false, true};
-    for (int64_t b = 0; b < p_.batch; ++b) {
-      SgemmEpilogue ep;
-      ep.row_bias = bias;
-      ep.residual = residual != nullptr ? residual + b * p_.out_c * hw : nullptr;
-      ep.ld_residual = hw;
-      ep.act = p_.activation;
-      ep.clip_min = p_.clip_min;
-      ep.clip_max = p_.clip_max;
-      SgemmOperand xb{x + b * p_.in_c * hw, hw, false, false};
-      sgemm_run(plan_, wa, xb, y + b * p_.out_c * hw, hw, ep, a.scratch, a.pool);
-    }
-    return {};
-  }
-
- private:
-  ConvParams p_;
-  SgemmPlan plan_;
-  AlignedFloats w_;
-  std::string name_;
-};
-
-bool is_pointwise(const ConvParams& p) {
-  return p.kernel_h == 1 && p.kernel_w == 1 && p.stride_h == 1 && p.stride_w == 1 && p.pad_top == 0 &&
-         p.pad_left == 0 && p.out_h == p.in_h && p.out_w == p.in_w && p.group == 1;
-}
-
 }  // namespace
 
 Status conv_infer(const NodeView& v) {
@@ -179,11 +137,17 @@ Status conv_infer(const NodeView& v) {
 Expected<std::unique_ptr<Kernel>> conv_create(const NodeView& v, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(ConvParams p, parse_conv(v));
   const TensorInfo* w = v.input(1);
-  if (config.isa != IsaLevel::kScalar && is_pointwise(p) && w->is_constant() && w->data != nullptr) {
-    const SgemmPlan plan = sgemm_plan(config.isa, config.cpu, p.out_c, p.in_h * p.in_w, p.in_c, config.num_threads);
-    AlignedFloats packed(plan.packed_a_floats());
-    sgemm_pack_a(plan, w->as<float>(), p.in_c, false, packed.data());
-    return make_kernel<ConvGemmKernel>(p, plan, std::move(packed));
+  const bool const_w = w->is_constant() && w->data != nullptr;
+  ConvAlgorithm algo = choose_conv_algorithm(p, config.isa);
+  // Packing needs the weights at load time; a weight computed at run time
+  // (rare: only from unfolded graphs) keeps the reference kernel.
+  if (algo != ConvAlgorithm::kDepthwise && !const_w) algo = ConvAlgorithm::kReference;
+  switch (algo) {
+    case ConvAlgorithm::kPointwiseGemm: return make_conv_pointwise_gemm(p, w->as<float>(), config);
+    case ConvAlgorithm::kImplicitGemm: return make_conv_implicit_gemm(p, w->as<float>(), config);
+    case ConvAlgorithm::kWinograd: return make_conv_winograd(p, w->as<float>(), config);
+    case ConvAlgorithm::kDepthwise: return make_conv_depthwise(p, nullptr, config);
+    case ConvAlgorithm::kReference: break;
   }
   return make_kernel<ConvKernel>(p);
 }

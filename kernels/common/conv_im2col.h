@@ -1,0 +1,22 @@
+// Implicit-GEMM convolution: B = im2col(X) is never formed; the SGEMM driver
+// asks for one [kc][NR] panel at a time and this packer gathers it straight
+// from the NCHW image (zero for padding). Row p of B is (c, kh, kw) in W's
+// OIHW order, column n is output pixel (n / out_w, n % out_w), so
+// Y[oc, n] = W[oc, :] · B[:, n] is the convolution of one image and group.
+#pragma once
+
+#include <cstdint>
+
+#include "ref/conv_ref.h"
+
+namespace synet {
+
+struct Im2colSource {
+  const ConvParams* p = nullptr;
+  const float* x = nullptr;  // first input channel of this image and group: [in_c/group, in_h, in_w]
+};
+
+// SgemmPackBFn over an Im2colSource.
+void im2col_pack_panel(const void* source, int64_t col0, int64_t k0, int64_t kc, int nr, float* dst);
+
+}  // namespace synet

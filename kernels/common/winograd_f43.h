@@ -1,0 +1,89 @@
+// Winograd F(4x4, 3x3) for 3x3 stride-1 convolution, any dilation, NCHW.
+//
+// Dilation d: output pixels whose coordinates share a residue mod d form an
+// ordinary 3x3 convolution over the input sub-sampled by d (the "phase"
+// grids), so every phase is tiled into 4x4 output tiles reading 6x6 input
+// patches with step d. Tiles of all phases go into one list, so the 36
+// per-frequency GEMMs see every tile of the layer as their N dimension.
+//
+// Per block of tiles the kernel runs
+//   V[xi][c][t] = (B^T d B)[xi]   input transform       (this file's tables)
+//   M[xi]       = U[xi] · V[xi]   36 GEMMs, K = in_c     (kernels/common/sgemm)
+//   y           = A^T M A         output transform + bias, residual, activation
+// with U[xi][oc][c] = (G g G^T)[xi] made once at load. It needs 4x fewer
+// multiplies than direct convolution; the transforms cost O(C·tiles) and are
+// vectorised across tiles.
+//
+// Points 0, ±1, ±2, ∞ (Lavin & Gray 2015). Rounding: outputs differ from a
+// direct convolution by a few 1e-6 relative to the output range.
+#pragma once
+
+#include <cstdint>
+
+#include "platform/cpu_features.h"
+#include "ref/conv_ref.h"
+
+namespace synet {
+
+constexpr int kWinoAlpha = 6;    // input patch 6x6
+constexpr int kWinoTile = 4;     // output tile 4x4
+constexpr int kWinoPoints = 36;  // alpha^2 frequency components
+
+// One 4x4 output tile: its 6x6 input patch starts at (iy, ix) and steps by
+// the dilation; its output pixels start at (oy, ox), same step.
+struct WinoTile {
+  int32_t iy, ix, oy, ox;
+};
+
+struct WinoGeometry {
+  int64_t in_h, in_w, out_h, out_w;
+  int64_t dil_h, dil_w;
+};
+
+// Input transform of `n` tiles (tiles[0..n)), channels [c0, c1), one image
+// x [channels][in_h][in_w]. Writes V as packed SGEMM B panels of width nr:
+//   v[xi * xi_stride + (t / nr) * channels * nr + c * nr + t % nr]
+// Lanes t in [n, round_up(n, nr)) are written as zero.
+using WinoInputFn = void (*)(const WinoGeometry& g, const WinoTile* tiles, int64_t n, const float* x, int64_t c0,
+                             int64_t c1, int64_t channels, int nr, float* v, int64_t xi_stride);
+
+// Output epilogue: bias [out_c] or null, residual (like y) or null, then act.
+struct WinoEpilogue {
+  const float* bias = nullptr;
+  const float* residual = nullptr;
+  ConvActivation act = ConvActivation::kNone;
+  float clip_min = 0.f, clip_max = 0.f;
+};
+
+// Output transform of `n` tiles for output channels [oc0, oc1):
+// M element (xi, oc, t) at m[xi * xi_stride + oc * ldm + t]; y is one image
+// [out_c][out_h][out_w] (residual likewise).
+using WinoOutputFn = void (*)(const WinoGeometry& g, const WinoTile* tiles, int64_t n, const float* m, int64_t ldm,
+                              int64_t xi_stride, int64_t oc0, int64_t oc1, const WinoEpilogue& ep, float* y);
+
+struct WinoTransforms {
+  WinoInputFn input = nullptr;
+  WinoOutputFn output = nullptr;
+  const char* name = "";
+};
+
+// The transforms compiled for `isa` (the portable ones when that set is not
+// in this binary).
+const WinoTransforms& winograd_f43_transforms(IsaLevel isa);
+const WinoTransforms& winograd_f43_transforms_portable();
+#if defined(SYNET_HAVE_X86_KERNELS)
+const WinoTransforms& winograd_f43_transforms_avx2();
+const WinoTransforms& winograd_f43_transforms_avx512();
+#endif
+#if defined(SYNET_HAVE_NEON_KERNELS)
+const WinoTransforms& winograd_f43_transforms_neon();
+#endif
+
+// U = G g G^T for one 3x3 filter g (row-major), computed in double: u[36].
+void winograd_f43_filter(const float* g, float* u);
+
+// Tiles of a 3x3 stride-1 convolution with this geometry and padding (all
+// phases, in order); writes up to `cap` and returns the count needed.
+int64_t winograd_f43_tiles(const ConvParams& p, WinoTile* out, int64_t cap);
+
+}  // namespace synet

@@ -1,0 +1,59 @@
+// Which convolution kernel runs a given geometry. The rules are about work,
+// not about any one model:
+//  - depthwise layers have no reduction worth a GEMM;
+//  - 1x1 stride-1 layers are a plain GEMM on the input;
+//  - 3x3 stride-1 layers use Winograd F(4x4,3x3) when, after padding the
+//    tile count to whole GEMM panels and the image to whole 4x4 tiles, it
+//    still does well under 0.6x the direct multiplies (the transforms cost
+//    the rest) and the channel counts make the 36 GEMMs worth running;
+//  - everything else (strided, 7x7 stems, small 3x3 maps) is implicit GEMM.
+#include "common/sgemm.h"
+#include "ops/compute/conv_fast.h"
+
+namespace synet::compute {
+
+namespace {
+
+constexpr double kWinogradMaxWorkRatio = 0.6;
+constexpr int64_t kWinogradMinChannels = 16;
+
+bool is_pointwise(const ConvParams& p) {
+  return p.kernel_h == 1 && p.kernel_w == 1 && p.stride_h == 1 && p.stride_w == 1 && p.pad_top == 0 &&
+         p.pad_left == 0 && p.out_h == p.in_h && p.out_w == p.in_w;
+}
+
+bool winograd_pays(const ConvParams& p, IsaLevel isa) {
+  if (p.kernel_h != 3 || p.kernel_w != 3 || p.stride_h != 1 || p.stride_w != 1 || p.group != 1) return false;
+  if (p.in_c < kWinogradMinChannels || p.out_c < kWinogradMinChannels) return false;
+  const int64_t nr = sgemm_ukernel(isa).nr;
+  const int64_t tiles = winograd_tile_count(p);
+  const double wino = static_cast<double>((tiles + nr - 1) / nr * nr) * 36.0;
+  const double direct = static_cast<double>(p.out_h * p.out_w) * 9.0;
+  return wino < kWinogradMaxWorkRatio * direct;
+}
+
+}  // namespace
+
+ConvAlgorithm choose_conv_algorithm(const ConvParams& p, IsaLevel isa) {
+  if (isa == IsaLevel::kScalar) return ConvAlgorithm::kReference;
+  if (p.group > 1 && p.group == p.in_c && p.group == p.out_c) return ConvAlgorithm::kDepthwise;
+  if (is_pointwise(p)) return ConvAlgorithm::kPointwiseGemm;
+  if (winograd_pays(p, isa)) return ConvAlgorithm::kWinograd;
+  // Tiny groups (a few output channels each) would waste most of every
+  // GEMM tile; the direct reference loop is as good there.
+  if (p.out_c / p.group < 4) return ConvAlgorithm::kReference;
+  return ConvAlgorithm::kImplicitGemm;
+}
+
+const char* conv_algorithm_name(ConvAlgorithm a) {
+  switch (a) {
+    case ConvAlgorithm::kReference: return "reference";
+    case ConvAlgorithm::kPointwiseGemm: return "pointwise-gemm";
+    case ConvAlgorithm::kImplicitGemm: return "implicit-gemm";
+    case ConvAlgorithm::kWinograd: return "winograd-f43";
+    case ConvAlgorithm::kDepthwise: return "depthwise";
+  }
+  return "?";
+}
+
+}  // namespace synet::compute

@@ -1,0 +1,27 @@
+// Optimized FP32 convolution kernels; conv_op.cpp's create() picks one (see
+// choose_conv_algorithm) and keeps the reference kernel for kScalar.
+#pragma once
+
+#include <memory>
+
+#include "ops/op_def.h"
+#include "ref/conv_ref.h"
+
+namespace synet::compute {
+
+enum class ConvAlgorithm { kReference, kPointwiseGemm, kImplicitGemm, kWinograd, kDepthwise };
+
+// The algorithm for this geometry on `isa` (kScalar always gets kReference).
+ConvAlgorithm choose_conv_algorithm(const ConvParams& p, IsaLevel isa);
+const char* conv_algorithm_name(ConvAlgorithm a);
+
+// 4x4 output tiles of a Winograd F(4x4,3x3) plan over all dilation phases.
+int64_t winograd_tile_count(const ConvParams& p);
+
+// w is the constant OIHW weight. Each packs / transforms it once here.
+std::unique_ptr<Kernel> make_conv_pointwise_gemm(const ConvParams& p, const float* w, const KernelConfig& config);
+std::unique_ptr<Kernel> make_conv_implicit_gemm(const ConvParams& p, const float* w, const KernelConfig& config);
+std::unique_ptr<Kernel> make_conv_winograd(const ConvParams& p, const float* w, const KernelConfig& config);
+std::unique_ptr<Kernel> make_conv_depthwise(const ConvParams& p, const float* w, const KernelConfig& config);
+
+}  // namespace synet::compute

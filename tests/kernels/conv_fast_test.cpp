@@ -1,0 +1,201 @@
+// Optimized FP32 convolutions (pointwise GEMM, implicit GEMM, Winograd
+// F(4x4,3x3) incl. dilation, depthwise) against the scalar reference conv,
+// for every SIMD kernel set this CPU runs: random geometries with odd sizes,
+// asymmetric padding, strides, dilations, groups, every fused epilogue, two
+// images; 1 vs 2 threads bit-identical; and which algorithm each geometry gets.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "kernel_test_util.h"
+#include "ops/compute/conv_fast.h"
+
+namespace synet {
+namespace {
+
+using namespace test;  // NOLINT(google-build-using-namespace)
+using compute::ConvAlgorithm;
+
+struct Geo {
+  int64_t n, c, h, w, oc, k, stride, dil, pad_t, pad_l, pad_b, pad_r, group;
+  const char* act;  // "", "relu", "clip", "hardswish"
+  bool bias, residual;
+};
+
+int64_t out_dim(int64_t in, int64_t k, int64_t s, int64_t d, int64_t p0, int64_t p1) {
+  return (in + p0 + p1 - d * (k - 1) - 1) / s + 1;
+}
+
+void build(OpHarness& h, const Geo& g, std::mt19937& rng) {
+  h.node.op = OpType::kConv;
+  h.node.set_attr_ints("pads", {g.pad_t, g.pad_l, g.pad_b, g.pad_r});
+  h.node.set_attr_ints("strides", {g.stride, g.stride});
+  h.node.set_attr_ints("dilations", {g.dil, g.dil});
+  h.node.set_attr_int("group", g.group);
+  if (std::string(g.act).size()) h.node.set_attr_string("activation", g.act);
+  if (std::string(g.act) == "clip") {
+    h.node.set_attr_float("clip_min", -0.3f);
+    h.node.set_attr_float("clip_max", 0.6f);
+  }
+  const int64_t oh = out_dim(g.h, g.k, g.stride, g.dil, g.pad_t, g.pad_b);
+  const int64_t ow = out_dim(g.w, g.k, g.stride, g.dil, g.pad_l, g.pad_r);
+  h.add(Shape{g.n, g.c, g.h, g.w}, randv(static_cast<size_t>(g.n * g.c * g.h * g.w), rng), false);
+  h.add(Shape{g.oc, g.c / g.group, g.k, g.k}, randv(static_cast<size_t>(g.oc * g.c / g.group * g.k * g.k), rng), true);
+  if (g.bias || g.residual) h.add(Shape{g.oc}, randv(static_cast<size_t>(g.oc), rng), true);
+  if (g.residual) h.add(Shape{g.n, g.oc, oh, ow}, randv(static_cast<size_t>(g.n * g.oc * oh * ow), rng), false);
+}
+
+std::string describe(const Geo& g) {
+  return "n" + std::to_string(g.n) + " c" + std::to_string(g.c) + " " + std::to_string(g.h) + "x" +
+         std::to_string(g.w) + " oc" + std::to_string(g.oc) + " k" + std::to_string(g.k) + " s" +
+         std::to_string(g.stride) + " d" + std::to_string(g.dil) + " pad" + std::to_string(g.pad_t) +
+         std::to_string(g.pad_l) + std::to_string(g.pad_b) + std::to_string(g.pad_r) + " g" + std::to_string(g.group) +
+         " act'" + g.act + "'" + (g.residual ? " +res" : "");
+}
+
+class ConvFastTest : public ::testing::TestWithParam<IsaLevel> {
+ protected:
+  // Runs g on the reference and on GetParam() (1 and 2 threads); checks the
+  // kernel name prefix, bit-identity across thread counts and the error.
+  void check(const Geo& g, const char* expect_prefix, std::mt19937& rng) {
+    OpHarness h;
+    build(h, g, rng);
+    std::string ref_name, one_name, two_name;
+    const auto want = h.run(IsaLevel::kScalar, 1, &ref_name);
+    const auto one = h.run(GetParam(), 1, &one_name);
+    const auto two = h.run(GetParam(), 2, &two_name);
+    const std::string what = describe(g) + " kernel " + one_name;
+    ASSERT_EQ(ref_name, "conv_f32_ref");
+    EXPECT_EQ(one_name.rfind(expect_prefix, 0), 0u) << what;
+    ASSERT_EQ(one.size(), want.size());
+    EXPECT_EQ(0, std::memcmp(one.data(), two.data(), one.size() * sizeof(float))) << "threads changed bits: " << what;
+    // Inputs and weights are uniform in [-1, 1]: an output is a sum of
+    // K = c/group*k*k products, of typical size sqrt(K)/3. Direct and GEMM
+    // orderings differ by float rounding, measured at <= 6e-7 sqrt(K);
+    // Winograd's transforms scale values by up to ~10 before the sum
+    // (measured <= 1e-5 sqrt(K)). Bounds are ~4x the measured worst case.
+    const double k_terms = static_cast<double>(g.c / g.group * g.k * g.k);
+    const bool wino = std::string(expect_prefix).rfind("winograd", 0) == 0;
+    const double tol = (wino ? 4e-5 : 3e-6) * std::sqrt(k_terms);
+    double max_err = 0;
+    size_t worst = 0;
+    for (size_t i = 0; i < want.size(); ++i) {
+      const double e = std::fabs(double(one[i]) - want[i]);
+      if (!(e <= max_err)) {
+        max_err = e;
+        worst = i;
+      }
+    }
+    EXPECT_LE(max_err, tol) << what << ": element " << worst << " got " << one[worst] << " want " << want[worst];
+    EXPECT_GE(cosine(one, want), 0.99999) << what;
+  }
+
+  void SetUp() override {
+    if (!cpu_runs(GetParam())) GTEST_SKIP() << "this CPU lacks " << isa_label(GetParam());
+  }
+};
+
+const char* const kActs[] = {"", "relu", "clip", "hardswish"};
+
+TEST_P(ConvFastTest, AlgorithmChoice) {
+  const IsaLevel isa = GetParam();
+  auto algo = [&](int64_t c, int64_t hw, int64_t oc, int64_t k, int64_t s, int64_t d, int64_t group) {
+    ConvParams p;
+    p.in_c = c;
+    p.in_h = p.in_w = hw;
+    p.out_c = oc;
+    p.kernel_h = p.kernel_w = k;
+    p.stride_h = p.stride_w = s;
+    p.dilation_h = p.dilation_w = d;
+    p.pad_top = p.pad_left = d * (k - 1) / 2;
+    p.out_h = p.out_w = (hw + 2 * p.pad_top - d * (k - 1) - 1) / s + 1;
+    p.group = group;
+    return compute::choose_conv_algorithm(p, isa);
+  };
+  EXPECT_EQ(algo(64, 56, 64, 3, 1, 1, 1), ConvAlgorithm::kWinograd);
+  EXPECT_EQ(algo(256, 32, 256, 3, 1, 2, 1), ConvAlgorithm::kWinograd);  // dilated trunk
+  EXPECT_EQ(algo(512, 32, 512, 3, 1, 4, 1), ConvAlgorithm::kWinograd);
+  EXPECT_EQ(algo(512, 7, 512, 3, 1, 1, 1), ConvAlgorithm::kImplicitGemm);  // 2x2 tiles: padding eats the gain
+  EXPECT_EQ(algo(64, 56, 128, 3, 2, 1, 1), ConvAlgorithm::kImplicitGemm);
+  EXPECT_EQ(algo(3, 224, 64, 7, 2, 1, 1), ConvAlgorithm::kImplicitGemm);
+  EXPECT_EQ(algo(256, 30, 64, 1, 1, 1, 1), ConvAlgorithm::kPointwiseGemm);
+  EXPECT_EQ(algo(96, 30, 96, 3, 2, 1, 96), ConvAlgorithm::kDepthwise);
+  EXPECT_EQ(algo(8, 30, 8, 3, 1, 1, 4), ConvAlgorithm::kReference);  // 2 output channels per group
+  EXPECT_EQ(compute::choose_conv_algorithm(ConvParams{}, IsaLevel::kScalar), ConvAlgorithm::kReference);
+}
+
+TEST_P(ConvFastTest, Pointwise) {
+  std::mt19937 rng(21);
+  int i = 0;
+  for (int64_t c : {1, 5, 37, 130})
+    for (int64_t oc : {3, 17, 64}) {
+      const Geo g{2, c, 7 + i % 3, 9 + i % 5, oc, 1, 1, 1, 0, 0, 0, 0, 1, kActs[i % 4], i % 2 == 0, i % 3 == 0};
+      check(g, "conv_f32_1x1__", rng);
+      ++i;
+    }
+}
+
+TEST_P(ConvFastTest, ImplicitGemmStridedStemsGroupsPadding) {
+  std::mt19937 rng(22);
+  const Geo cases[] = {
+      {2, 3, 31, 29, 16, 7, 2, 1, 3, 3, 3, 3, 1, "relu", true, false},     // stem
+      {1, 16, 17, 15, 24, 3, 2, 1, 1, 1, 1, 1, 1, "", true, true},          // strided 3x3
+      {1, 8, 9, 9, 12, 3, 1, 1, 0, 2, 1, 0, 1, "clip", false, false},       // asymmetric pad
+      {2, 12, 11, 13, 20, 3, 1, 2, 2, 2, 2, 2, 1, "hardswish", true, true}, // dilated, small: no Winograd
+      {1, 32, 7, 7, 40, 3, 1, 1, 1, 1, 1, 1, 1, "relu", true, false},       // 7x7 map
+      {1, 16, 12, 10, 32, 3, 1, 1, 1, 1, 1, 1, 4, "", true, false},         // grouped
+      {1, 24, 10, 10, 16, 1, 2, 1, 0, 0, 0, 0, 1, "", true, true},          // 1x1 stride 2
+      {1, 6, 20, 18, 8, 5, 3, 1, 2, 1, 0, 2, 1, "relu", false, false},      // 5x5 stride 3
+      {1, 5, 8, 8, 7, 3, 1, 1, 4, 4, 4, 4, 1, "", true, false},             // padding wider than kernel
+  };
+  for (const Geo& g : cases) check(g, "conv_f32_igemm__", rng);
+}
+
+TEST_P(ConvFastTest, WinogradOddSizesDilationsEpilogues) {
+  std::mt19937 rng(23);
+  int i = 0;
+  for (int64_t dil : {1, 2, 4})
+    for (int64_t hw : {29, 34, 41}) {
+      const int64_t c = i % 2 == 0 ? 19 : 64, oc = i % 3 == 0 ? 17 : 48;
+      const int64_t pad = dil;  // "same" padding as in the LORT trunk
+      const Geo g{i % 2 == 0 ? 1 : 2, c, hw, hw + 3, oc, 3, 1, dil, pad, pad, pad, pad, 1, kActs[i % 4], i % 2 == 1,
+                  i % 3 == 1};
+      check(g, "winograd_f43__", rng);
+      ++i;
+    }
+  // Valid (no padding) and asymmetric padding.
+  check({1, 20, 40, 33, 24, 3, 1, 1, 0, 0, 0, 0, 1, "", true, false}, "winograd_f43__", rng);
+  check({1, 20, 40, 37, 24, 3, 1, 2, 1, 3, 2, 0, 1, "relu", true, true}, "winograd_f43__", rng);
+}
+
+TEST_P(ConvFastTest, WinogradDeepReduction) {
+  // 1152 input channels x 9 taps: the regime of the PSP bottleneck.
+  std::mt19937 rng(24);
+  check({1, 1152, 24, 28, 32, 3, 1, 1, 1, 1, 1, 1, 1, "relu", true, false}, "winograd_f43__", rng);
+}
+
+TEST_P(ConvFastTest, Depthwise) {
+  std::mt19937 rng(25);
+  int i = 0;
+  for (int64_t k : {3, 5})
+    for (int64_t s : {1, 2})
+      for (int64_t d : {1, 2}) {
+        const int64_t c = 7 + 9 * i, pad = d * (k - 1) / 2;
+        const Geo g{2, c, 13 + i, 19 + 2 * i, c, k, s, d, pad, pad + (i % 2), pad, pad, c, kActs[i % 4], true,
+                    i % 2 == 0};
+        check(g, "dwconv_f32__", rng);
+        ++i;
+      }
+}
+
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(ConvFastTest);
+INSTANTIATE_TEST_SUITE_P(AllIsas, ConvFastTest, ::testing::ValuesIn(runnable_isas(false)),
+                         [](const ::testing::TestParamInfo<IsaLevel>& i) { return std::string(isa_label(i.param)); });
+
+}  // namespace
+}  // namespace synet

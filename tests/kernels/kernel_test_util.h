@@ -1,0 +1,126 @@
+// Shared by the kernel tests: which kernel sets this CPU runs, random data,
+// scratch, and a one-node harness that runs an op's create() for a given
+// kernel set (so a test checks both which kernel was picked and its output).
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <ostream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "ops/op_def.h"
+#include "thread_pool.h"
+
+namespace synet {
+
+// Readable parameters in gtest/ctest listings ("avx512", not raw bytes).
+static void PrintTo(IsaLevel isa, std::ostream* os) { *os << isa_name(isa); }
+
+namespace test {
+
+// Until platform/cpu_features.cpp links everywhere, ask the compiler runtime.
+inline bool cpu_runs(IsaLevel isa) {
+  switch (isa) {
+    case IsaLevel::kScalar: return true;
+#if defined(SYNET_HAVE_X86_KERNELS)
+    case IsaLevel::kAvx2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    case IsaLevel::kAvx512:
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+             __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
+#endif
+#if defined(SYNET_HAVE_NEON_KERNELS)
+    case IsaLevel::kNeon: return true;
+#endif
+    default: return false;
+  }
+}
+
+inline std::vector<float> randv(size_t n, std::mt19937& rng, float lo = -1.f, float hi = 1.f) {
+  std::uniform_real_distribution<float> d(lo, hi);
+  std::vector<float> v(n);
+  for (float& x : v) x = d(rng);
+  return v;
+}
+
+struct Scratch {
+  explicit Scratch(size_t bytes) : buf(bytes / sizeof(float) + 16) {}
+  void* get() { return buf.data(); }
+  std::vector<float> buf;  // std::vector<float> is 16-byte aligned; kernels use unaligned loads
+};
+
+// Only the kernel sets this CPU and build can run are instantiated, so the
+// listing shows what was really tested instead of a column of skips.
+inline std::vector<IsaLevel> runnable_isas(bool include_scalar) {
+  std::vector<IsaLevel> out;
+  for (IsaLevel i : {IsaLevel::kScalar, IsaLevel::kAvx2, IsaLevel::kAvx512, IsaLevel::kNeon})
+    if (cpu_runs(i) && (include_scalar || i != IsaLevel::kScalar)) out.push_back(i);
+  return out;
+}
+
+inline const char* isa_label(IsaLevel i) { return isa_name(i); }
+
+struct OpHarness {
+  Node node;
+  std::vector<std::unique_ptr<TensorInfo>> ins;
+  std::vector<std::vector<float>> data;
+  std::unique_ptr<TensorInfo> out = std::make_unique<TensorInfo>();
+
+  void add(const Shape& s, std::vector<float> v, bool constant) {
+    auto t = std::make_unique<TensorInfo>();
+    t->name = "in" + std::to_string(ins.size());
+    t->dtype = DType::kFloat32;
+    t->shape = s;
+    t->kind = constant ? TensorKind::kConstant : TensorKind::kInput;
+    data.push_back(std::move(v));
+    if (constant) t->data = reinterpret_cast<const std::byte*>(data.back().data());
+    ins.push_back(std::move(t));
+  }
+  // infer + create(config) + run; returns the output and the kernel's name.
+  std::vector<float> run(IsaLevel isa, int threads, std::string* kernel_name) {
+    std::vector<const TensorInfo*> in_ptrs;
+    for (auto& t : ins) in_ptrs.push_back(t.get());
+    TensorInfo* outs[] = {out.get()};
+    node.inputs.assign(ins.size(), 0);
+    node.outputs.assign(1, 0);
+    NodeView v{node, in_ptrs, outs};
+    const OpDef* def = find_op_def(node.op);
+    EXPECT_TRUE(def->infer(v).ok());
+    KernelConfig cfg;
+    cfg.num_threads = threads;
+    cfg.isa = isa;
+    auto k = def->create(v, cfg);
+    EXPECT_TRUE(k.ok());
+    if (!k.ok()) return {};
+    *kernel_name = (*k)->name();
+    std::vector<TensorRef> in_refs(ins.size());
+    for (size_t i = 0; i < ins.size(); ++i) in_refs[i] = {DType::kFloat32, ins[i]->shape, data[i].data()};
+    std::vector<float> y(static_cast<size_t>(out->shape.numel()), std::nanf(""));
+    TensorRef out_ref{DType::kFloat32, out->shape, y.data()};
+    Scratch scratch((*k)->scratch_bytes());
+    ThreadPool pool(threads);
+    KernelArgs args;
+    args.inputs = in_refs;
+    args.outputs = std::span<const TensorRef>(&out_ref, 1);
+    args.scratch = scratch.get();
+    args.pool = &pool;
+    EXPECT_TRUE((*k)->run(args).ok());
+    return y;
+  }
+};
+
+inline double cosine(const std::vector<float>& x, const std::vector<float>& y) {
+  double xy = 0, xx = 0, yy = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    xy += static_cast<double>(x[i]) * y[i];
+    xx += static_cast<double>(x[i]) * x[i];
+    yy += static_cast<double>(y[i]) * y[i];
+  }
+  return xy / std::sqrt(xx * yy);
+}
+
+}  // namespace test
+}  // namespace synet
