@@ -169,6 +169,14 @@ const SgemmUkernel& sgemm_ukernel(IsaLevel isa) {
   }
 }
 
+const SgemmUkernel* sgemm_ukernel_narrow(IsaLevel isa) {
+#if defined(SYNET_HAVE_X86_KERNELS)
+  if (isa == IsaLevel::kAvx512) return &sgemm_ukernel_avx512_narrow();
+#endif
+  (void)isa;
+  return nullptr;
+}
+
 size_t SgemmPlan::scratch_bytes() const { return static_cast<size_t>(threads) * slot_floats(*this) * sizeof(float); }
 size_t SgemmPlan::packed_a_floats() const { return static_cast<size_t>(round_up(m, uk.mr) * k); }
 size_t SgemmPlan::packed_b_floats() const { return static_cast<size_t>(round_up(n, uk.nr) * k); }
@@ -176,6 +184,14 @@ size_t SgemmPlan::packed_b_floats() const { return static_cast<size_t>(round_up(
 SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k, int num_threads) {
   SgemmPlan p;
   p.uk = sgemm_ukernel(isa);
+  if (const SgemmUkernel* narrow = sgemm_ukernel_narrow(isa)) {
+    // Useful fraction of the tiles each kernel would compute; the narrow one
+    // streams more broadcasts per FMA, so it must win by a clear margin.
+    auto useful = [&](const SgemmUkernel& u) {
+      return static_cast<double>(m * n) / static_cast<double>(round_up(m, u.mr) * round_up(n, u.nr));
+    };
+    if (m > 0 && n > 0 && useful(*narrow) > 1.15 * useful(p.uk)) p.uk = *narrow;
+  }
   p.m = m;
   p.n = n;
   p.k = k;

@@ -38,6 +38,7 @@ const SgemmUkernel& sgemm_ukernel(IsaLevel isa);
 #if defined(SYNET_HAVE_X86_KERNELS)
 const SgemmUkernel& sgemm_ukernel_avx2();    // kernels/avx2/sgemm_avx2.cpp
 const SgemmUkernel& sgemm_ukernel_avx512();  // kernels/avx512/sgemm_avx512.cpp
+const SgemmUkernel& sgemm_ukernel_avx512_narrow();  // 24x16, for narrow N
 #endif
 #if defined(SYNET_HAVE_NEON_KERNELS)
 const SgemmUkernel& sgemm_ukernel_neon();  // kernels/neon/sgemm_neon.cpp
@@ -54,6 +55,11 @@ struct SgemmPlan {
   size_t packed_a_floats() const;
   size_t packed_b_floats() const;
 };
+
+// A set may carry a second micro-kernel with narrower NR for small N; the
+// plan takes whichever wastes fewer multiplies on edge padding (nullptr
+// when the set has only one).
+const SgemmUkernel* sgemm_ukernel_narrow(IsaLevel isa);
 
 // cpu may be nullptr (conservative default cache sizes).
 SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k, int num_threads);

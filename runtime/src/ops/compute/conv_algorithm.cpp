@@ -25,8 +25,8 @@ bool is_pointwise(const ConvParams& p) {
 bool winograd_pays(const ConvParams& p, IsaLevel isa) {
   if (p.kernel_h != 3 || p.kernel_w != 3 || p.stride_h != 1 || p.stride_w != 1 || p.group != 1) return false;
   if (p.in_c < kWinogradMinChannels || p.out_c < kWinogradMinChannels) return false;
-  const int64_t nr = sgemm_ukernel(isa).nr;
   const int64_t tiles = winograd_tile_count(p);
+  const int64_t nr = sgemm_plan(isa, nullptr, p.out_c, tiles, p.in_c, 1).uk.nr;
   const double wino = static_cast<double>((tiles + nr - 1) / nr * nr) * 36.0;
   const double direct = static_cast<double>(p.out_h * p.out_w) * 9.0;
   return wino < kWinogradMaxWorkRatio * direct;

@@ -106,7 +106,8 @@ std::unique_ptr<Kernel> make_conv_winograd(const ConvParams& p, const float* w, 
   const int64_t total = winograd_tile_count(p);
   std::vector<WinoTile> tiles(static_cast<size_t>(total));
   winograd_f43_tiles(p, tiles.data(), total);
-  const int nr = sgemm_ukernel(config.isa).nr;
+  // The micro-kernel (and so the panel width) that wastes least on this many tiles.
+  const int nr = sgemm_plan(config.isa, config.cpu, p.out_c, total, p.in_c, 1).uk.nr;
   const size_t per_tile = static_cast<size_t>(kWinoPoints) * static_cast<size_t>(p.in_c + p.out_c) * sizeof(float);
   const int64_t cap = std::max<int64_t>(nr, static_cast<int64_t>(kBlockScratchBudget / per_tile) / nr * nr);
   const int64_t nb = std::min(round_up(total, nr), cap);
