@@ -47,6 +47,10 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(${SYNET_AVX512_SOURCES} PROPERTIES
     COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512vnni;-mavx2;-mfma;-mf16c")
   target_sources(synet_runtime PRIVATE ${SYNET_AVX2_SOURCES} ${SYNET_AVX512_SOURCES})
+  # The vecops kernels promise results identical to the reference kernels,
+  # which x86-64's baseline (no FMA) never contracts: keep a*b+c unfused there.
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/kernels/avx2/vecops_avx2.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/kernels/avx512/vecops_avx512.cpp APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=off)
   target_compile_definitions(synet_runtime PUBLIC SYNET_HAVE_X86_KERNELS=1)
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
   file(GLOB SYNET_NEON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/neon/*.cpp)
@@ -97,6 +101,9 @@ if(SYNET_BUILD_TOOLS)
     endif()
   endif()
 endif()
+
+# ---- firmware bridge: traversability grids and the STOP decision (Eigen) ----
+add_subdirectory(firmware_bridge/grid)
 
 if(SYNET_BUILD_TESTS)
   enable_testing()

@@ -4,7 +4,7 @@
 #   scripts/install_deps.sh --test   also what the full test suite needs (PyTorch for
 #                                    reference outputs, ONNX node-test generator, clang fuzzing)
 set -euo pipefail
-pkgs=(build-essential cmake ninja-build ccache pkg-config libgtest-dev libgmock-dev libbenchmark-dev
+pkgs=(build-essential cmake ninja-build ccache pkg-config libeigen3-dev libopencv-dev libgtest-dev libgmock-dev libbenchmark-dev
       libonnx-dev libprotobuf-dev protobuf-compiler)
 if [[ "${1:-}" == "--test" ]]; then
   pkgs+=(python3-numpy python3-torch python3-torchvision python3-onnx clang libclang-rt-14-dev libopencv-dev)
