@@ -1,4 +1,4 @@
-add_executable(synet_grid_tests grid_test.cpp)
+add_executable(synet_grid_tests grid_test.cpp safety_monitor_test.cpp)
 target_link_libraries(synet_grid_tests PRIVATE synet_grid GTest::gtest_main)
 synet_set_warnings(synet_grid_tests)
 gtest_discover_tests(synet_grid_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
