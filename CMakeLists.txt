@@ -72,6 +72,9 @@ target_include_directories(synet_npy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps/com
 target_link_libraries(synet_npy PUBLIC synet_runtime)
 synet_set_warnings(synet_npy)
 
+# ---- firmware bridge: traversability grids and the STOP decision (Eigen) ----
+add_subdirectory(firmware_bridge/grid)
+
 if(SYNET_BUILD_TOOLS)
   # Debian's ONNXConfig needs protobuf found first.
   find_package(Protobuf REQUIRED)
@@ -83,9 +86,20 @@ if(SYNET_BUILD_TOOLS)
   target_link_libraries(synet_onnx_import PUBLIC synet_runtime synet_internal synet_deploy_writer onnx onnx_proto protobuf::libprotobuf)
   synet_set_warnings(synet_onnx_import)
 
+  # Camera / video / image I/O and preprocessing for `synet run` (OpenCV is
+  # for pixels only; the runtime and kernels never link it).
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+  file(GLOB SYNET_VISION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/vision/*.cpp)
+  add_library(synet_vision STATIC ${SYNET_VISION_SOURCES})
+  target_include_directories(synet_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps/vision)
+  target_include_directories(synet_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(synet_vision PUBLIC synet_runtime synet_npy synet_grid opencv_core opencv_imgproc
+                        opencv_imgcodecs opencv_videoio)
+  synet_set_warnings(synet_vision)
+
   file(GLOB SYNET_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/synet/*.cpp)
   add_executable(synet ${SYNET_APP_SOURCES})
-  target_link_libraries(synet PRIVATE synet_runtime synet_internal synet_onnx_import synet_npy)
+  target_link_libraries(synet PRIVATE synet_runtime synet_internal synet_onnx_import synet_npy synet_vision)
   synet_set_warnings(synet)
   # OpenCV DNN is only a peer for `synet bench --compare`; the runtime never links it.
   option(SYNET_WITH_OPENCV "Link OpenCV DNN into the synet CLI for bench --compare" ON)
@@ -101,9 +115,6 @@ if(SYNET_BUILD_TOOLS)
     endif()
   endif()
 endif()
-
-# ---- firmware bridge: traversability grids and the STOP decision (Eigen) ----
-add_subdirectory(firmware_bridge/grid)
 
 if(SYNET_BUILD_TESTS)
   enable_testing()
