@@ -72,6 +72,11 @@ target_include_directories(synet_npy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps/com
 target_link_libraries(synet_npy PUBLIC synet_runtime)
 synet_set_warnings(synet_npy)
 
+# ---- evaluation metrics (offline; no dependencies) ----
+add_library(synet_eval STATIC apps/eval/traversability_metrics.cpp)
+target_include_directories(synet_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps/eval)
+synet_set_warnings(synet_eval)
+
 # ---- firmware bridge: traversability grids and the STOP decision (Eigen) ----
 add_subdirectory(firmware_bridge/grid)
 

@@ -1,0 +1,4 @@
+add_executable(synet_eval_tests metrics_test.cpp)
+target_link_libraries(synet_eval_tests PRIVATE synet_eval GTest::gtest_main)
+synet_set_warnings(synet_eval_tests)
+gtest_discover_tests(synet_eval_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
