@@ -126,7 +126,10 @@ int cmd_run(int argc, char** argv) {
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  app::CaptureThread capture(std::move(*source));
+  // Files replayed with --fps 0 are processed frame by frame; a paced file or a
+  // camera hands on only the newest frame.
+  const bool lossless = !(*source)->is_live() && src_opt.folder_fps <= 0;
+  app::CaptureThread capture(std::move(*source), lossless);
   capture.start();
   const long max_frames = args.has("--max-frames") ? std::atol(args.get("--max-frames").c_str()) : -1;
   const bool status_line = !args.has("--no-status") && isatty(STDERR_FILENO) != 0;

@@ -18,6 +18,8 @@ constexpr Command kCommands[] = {
     {"inspect", "print a model's graph, MACs per op, weight bytes and arena plan", synet::cli::cmd_inspect},
     {"infer", "run a model on .npy inputs and write every output as .npy", synet::cli::cmd_infer},
     {"bench", "time repeated runs of a model (latency distribution)", synet::cli::cmd_bench},
+    {"eval", "AUROC, MaxF, AP, PRE/REC/FPR/FNR and object-centric FPR of models on images + masks",
+     synet::cli::cmd_eval},
     {"run", "camera/video/folder -> traversability grid and STOP decision -> CAN", synet::cli::cmd_run},
 };
 

@@ -4,7 +4,8 @@
 
 namespace synet::app {
 
-CaptureThread::CaptureThread(std::unique_ptr<FrameSource> src) : src_(std::move(src)) {}
+CaptureThread::CaptureThread(std::unique_ptr<FrameSource> src, bool lossless)
+    : src_(std::move(src)), lossless_(lossless && !src_->is_live()) {}
 
 CaptureThread::~CaptureThread() { stop(); }
 
@@ -32,7 +33,8 @@ void CaptureThread::loop() {
   uint64_t seq = 0;
   for (;;) {
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      std::unique_lock<std::mutex> lock(mu_);
+      if (lossless_) cv_.wait(lock, [&] { return slot_taken_ || stop_; });
       if (stop_) return;
     }
     std::string err;
@@ -41,12 +43,9 @@ void CaptureThread::loop() {
       errors_.fetch_add(1);
       std::lock_guard<std::mutex> lock(mu_);
       last_error_ = err;
-      if (src_->is_live()) {
-        // A camera that errors keeps being retried; the consumer's timeout
-        // turns a lasting failure into a camera-stall fault.
-        continue;
-      }
-      continue;  // folders: skip the unreadable file
+      // Cameras are retried (the consumer's timeout turns a lasting failure
+      // into a camera-stall fault); an unreadable file is skipped.
+      continue;
     }
     std::lock_guard<std::mutex> lock(mu_);
     if (r == ReadResult::kEnd) {
@@ -72,6 +71,7 @@ WaitResult CaptureThread::wait_newest(uint64_t after_seq, std::chrono::milliseco
     out->seq = slot_.seq;
     out->stamp = slot_.stamp;
     slot_taken_ = true;
+    cv_.notify_all();  // a lossless reader may continue
     return WaitResult::kFrame;
   }
   if (ended_ || stop_) return WaitResult::kEnd;

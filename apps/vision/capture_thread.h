@@ -31,7 +31,10 @@ enum class WaitResult { kFrame, kTimeout, kEnd };
 
 class CaptureThread {
  public:
-  explicit CaptureThread(std::unique_ptr<FrameSource> src);
+  // lossless: wait for the consumer to take each frame before reading the
+  // next (files replayed as fast as they are processed: every frame is
+  // seen, none dropped). Live sources never wait.
+  explicit CaptureThread(std::unique_ptr<FrameSource> src, bool lossless = false);
   ~CaptureThread();
   CaptureThread(const CaptureThread&) = delete;
   CaptureThread& operator=(const CaptureThread&) = delete;
@@ -50,6 +53,7 @@ class CaptureThread {
  private:
   void loop();
   std::unique_ptr<FrameSource> src_;
+  bool lossless_;
   std::thread thread_;
   mutable std::mutex mu_;
   std::condition_variable cv_;

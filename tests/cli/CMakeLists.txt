@@ -5,7 +5,7 @@ target_link_libraries(npy_compare PRIVATE synet_npy)
 set(BUNDLED ${PROJECT_SOURCE_DIR}/models/bundled)
 set(EXPECT_FAIL ${CMAKE_CURRENT_SOURCE_DIR}/expect_failure.sh)
 add_test(NAME cli_help COMMAND synet --help)
-add_test(NAME cli_help_each COMMAND sh -c "for c in convert inspect infer bench; do $<TARGET_FILE:synet> $c --help >/dev/null || exit 1; done")
+add_test(NAME cli_help_each COMMAND sh -c "for c in convert inspect infer bench run eval; do $<TARGET_FILE:synet> $c --help >/dev/null || exit 1; done")
 
 add_test(NAME cli_convert_bundled COMMAND synet convert ${BUNDLED}/lort_tiny.onnx -o ${CMAKE_BINARY_DIR}/lort_tiny.synet)
 set_tests_properties(cli_convert_bundled PROPERTIES FIXTURES_SETUP bundled_synet)
@@ -39,3 +39,16 @@ set_tests_properties(cli_help cli_help_each cli_unknown_command cli_convert_bund
 add_test(NAME cli_bench_outputs COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/bench_test.sh $<TARGET_FILE:synet>
   ${BUNDLED}/lort_tiny.onnx ${CMAKE_BINARY_DIR}/cli_bench)
 set_tests_properties(cli_bench_outputs PROPERTIES LABELS cli)
+
+# synet run: the pipeline on the bundled model over generated frames (stdout
+# output), and its refusals: missing source, bad config, wrong output.
+set(RUN_DIR ${CMAKE_CURRENT_BINARY_DIR}/run_frames)
+add_test(NAME cli_run_frames_stdout COMMAND sh -c
+  "mkdir -p ${RUN_DIR} && for i in 1 2 3; do printf 'P6 64 48 255\\n' > ${RUN_DIR}/f$i.ppm && head -c 9216 /dev/urandom >> ${RUN_DIR}/f$i.ppm; done && \
+   $<TARGET_FILE:synet> run -m ${BUNDLED}/lort_tiny.onnx -s ${RUN_DIR} --can stdout --fps 0 --no-status > ${RUN_DIR}/out.txt && \
+   test $(grep -c '^frame ' ${RUN_DIR}/out.txt) -eq 3")
+add_test(NAME cli_run_missing_source COMMAND sh ${EXPECT_FAIL} "not a camera index" $<TARGET_FILE:synet> run -m ${BUNDLED}/lort_tiny.onnx -s /nonexistent/x --can stdout)
+add_test(NAME cli_run_bad_config COMMAND sh ${EXPECT_FAIL} "cannot read config" $<TARGET_FILE:synet> run -m ${BUNDLED}/lort_tiny.onnx -s ${RUN_DIR} --can stdout -c /nonexistent.yaml)
+add_test(NAME cli_eval_needs_masks COMMAND sh ${EXPECT_FAIL} "no image had a usable mask" $<TARGET_FILE:synet> eval -m ${BUNDLED}/lort_tiny.onnx --images ${RUN_DIR} --masks /nonexistent)
+set_tests_properties(cli_run_missing_source cli_run_bad_config cli_eval_needs_masks PROPERTIES DEPENDS cli_run_frames_stdout LABELS cli)
+set_tests_properties(cli_run_frames_stdout PROPERTIES LABELS cli)
