@@ -82,53 +82,63 @@ void ukernel_8x48(int64_t kc, const float* a, const float* b, float* c, int64_t 
   sgemm_store_tile(tile, kNr, c, ldc, m, n, accumulate, ep);
 }
 
-// gemm_f32_24x16__avx512, for narrow N (late ResNet stages: 7x7 = 49 or
-// 14x14 = 196 pixels, where 48-wide panels would be half padding): 24 rows x
-// 1 zmm = 24 accumulators. Per k: 1 B load + 24 broadcasts feed 24 FMAs, so it
-// leans on the load ports more than 8x48 and is used only where it wastes
-// less (see sgemm_plan).
-constexpr int kMrNarrow = 24;
-constexpr int kNrNarrow = 16;
+// gemm_f32_12x32__avx512, for narrow N (late ResNet stages: 7x7 = 49 or
+// 14x14 = 196 pixels, where 48-wide panels would be half padding): 12 rows x
+// 2 zmm = 24 accumulators. Per k: 2 B loads + 12 broadcasts feed 24 FMAs, a
+// little more load traffic per FMA than 8x48, so the plan only picks it where
+// it wastes clearly less (see sgemm_plan).
+constexpr int kMrNarrow = 12;
+constexpr int kNrNarrow = 32;
 
-void ukernel_24x16(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
+void ukernel_12x32(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
                    const SgemmTileEpilogue* ep) {
-  __m512 acc[kMrNarrow];
-#pragma GCC unroll 24
-  for (int i = 0; i < kMrNarrow; ++i) acc[i] = _mm512_setzero_ps();
+  __m512 acc[kMrNarrow][2];
+#pragma GCC unroll 12
+  for (int i = 0; i < kMrNarrow; ++i) acc[i][0] = acc[i][1] = _mm512_setzero_ps();
+#pragma GCC unroll 2
   for (int64_t k = 0; k < kc; ++k) {
-    const __m512 b0 = _mm512_loadu_ps(b);
-    _mm_prefetch(reinterpret_cast<const char*>(a + 8 * kMrNarrow), _MM_HINT_T0);
-#pragma GCC unroll 24
-    for (int i = 0; i < kMrNarrow; ++i) acc[i] = _mm512_fmadd_ps(_mm512_set1_ps(a[i]), b0, acc[i]);
+    const __m512 b0 = _mm512_loadu_ps(b), b1 = _mm512_loadu_ps(b + 16);
+    _mm_prefetch(reinterpret_cast<const char*>(b + 8 * kNrNarrow), _MM_HINT_T0);
+#pragma GCC unroll 12
+    for (int i = 0; i < kMrNarrow; ++i) {
+      const __m512 ai = _mm512_set1_ps(a[i]);
+      acc[i][0] = _mm512_fmadd_ps(ai, b0, acc[i][0]);
+      acc[i][1] = _mm512_fmadd_ps(ai, b1, acc[i][1]);
+    }
     a += kMrNarrow;
     b += kNrNarrow;
   }
   if (m == kMrNarrow && n == kNrNarrow) {
-#pragma GCC unroll 24
+#pragma GCC unroll 12
     for (int i = 0; i < kMrNarrow; ++i) {
       float* cr = c + i * ldc;
-      __m512 v = acc[i];
-      if (accumulate) v = _mm512_add_ps(v, _mm512_loadu_ps(cr));
-      if (ep != nullptr) {
-        if (ep->row_bias != nullptr) v = _mm512_add_ps(v, _mm512_set1_ps(ep->row_bias[i]));
-        if (ep->col_bias != nullptr) v = _mm512_add_ps(v, _mm512_loadu_ps(ep->col_bias));
-        if (ep->residual != nullptr) v = _mm512_add_ps(v, _mm512_loadu_ps(ep->residual + i * ep->ld_residual));
-        v = activate(v, *ep);
+#pragma GCC unroll 2
+      for (int j = 0; j < 2; ++j) {
+        __m512 v = acc[i][j];
+        if (accumulate) v = _mm512_add_ps(v, _mm512_loadu_ps(cr + 16 * j));
+        if (ep != nullptr) {
+          if (ep->row_bias != nullptr) v = _mm512_add_ps(v, _mm512_set1_ps(ep->row_bias[i]));
+          if (ep->col_bias != nullptr) v = _mm512_add_ps(v, _mm512_loadu_ps(ep->col_bias + 16 * j));
+          if (ep->residual != nullptr)
+            v = _mm512_add_ps(v, _mm512_loadu_ps(ep->residual + i * ep->ld_residual + 16 * j));
+          v = activate(v, *ep);
+        }
+        _mm512_storeu_ps(cr + 16 * j, v);
       }
-      _mm512_storeu_ps(cr, v);
     }
     return;
   }
   alignas(64) float tile[kMrNarrow * kNrNarrow];
-#pragma GCC unroll 24
-  for (int i = 0; i < kMrNarrow; ++i) _mm512_store_ps(tile + i * kNrNarrow, acc[i]);
+#pragma GCC unroll 12
+  for (int i = 0; i < kMrNarrow; ++i)
+    for (int j = 0; j < 2; ++j) _mm512_store_ps(tile + i * kNrNarrow + 16 * j, acc[i][j]);
   sgemm_store_tile(tile, kNrNarrow, c, ldc, m, n, accumulate, ep);
 }
 
 }  // namespace
 
 const SgemmUkernel& sgemm_ukernel_avx512_narrow() {
-  static const SgemmUkernel k{ukernel_24x16, kMrNarrow, kNrNarrow, "gemm_f32_24x16__avx512"};
+  static const SgemmUkernel k{ukernel_12x32, kMrNarrow, kNrNarrow, "gemm_f32_12x32__avx512"};
   return k;
 }
 

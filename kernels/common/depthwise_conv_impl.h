@@ -116,6 +116,14 @@ void depthwise_impl(const ConvParams& p, const float* x, const float* w, const f
           const float wv = wc[kh * p.kernel_w + kw];
           if (p.stride_w == 1) {
             axpy_row(acc + lo, row + lo + off, wv, hi - lo);
+          } else if (p.stride_w == 2) {
+            // Vector blocks while the even-lane load (2*kLanes floats)
+            // stays inside the row; the rest scalar.
+            const VecF wvec = VecF::set1(wv);
+            int64_t ox = lo;
+            for (; ox + VecF::kLanes <= hi && 2 * (ox + VecF::kLanes) + off <= p.in_w; ox += VecF::kLanes)
+              fmadd(wvec, load_even(row + 2 * ox + off), VecF::load(acc + ox)).store(acc + ox);
+            for (; ox < hi; ++ox) acc[ox] += wv * row[ox * 2 + off];
           } else {
             for (int64_t ox = lo; ox < hi; ++ox) acc[ox] += wv * row[ox * p.stride_w + off];
           }

@@ -32,6 +32,7 @@ bool pack_full_panel(const float* a, int64_t lda, int64_t kc, int mr, float* d) 
     case 4: pack_rows<4>(a, lda, kc, d); return true;
     case 6: pack_rows<6>(a, lda, kc, d); return true;
     case 8: pack_rows<8>(a, lda, kc, d); return true;
+    case 12: pack_rows<12>(a, lda, kc, d); return true;
     default: return false;
   }
 }

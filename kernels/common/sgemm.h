@@ -38,7 +38,7 @@ const SgemmUkernel& sgemm_ukernel(IsaLevel isa);
 #if defined(SYNET_HAVE_X86_KERNELS)
 const SgemmUkernel& sgemm_ukernel_avx2();    // kernels/avx2/sgemm_avx2.cpp
 const SgemmUkernel& sgemm_ukernel_avx512();  // kernels/avx512/sgemm_avx512.cpp
-const SgemmUkernel& sgemm_ukernel_avx512_narrow();  // 24x16, for narrow N
+const SgemmUkernel& sgemm_ukernel_avx512_narrow();  // 12x32, for narrow N
 #endif
 #if defined(SYNET_HAVE_NEON_KERNELS)
 const SgemmUkernel& sgemm_ukernel_neon();  // kernels/neon/sgemm_neon.cpp
