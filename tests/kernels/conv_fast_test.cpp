@@ -191,6 +191,9 @@ TEST_P(ConvFastTest, Depthwise) {
         check(g, "dwconv_f32__", rng);
         ++i;
       }
+  // Rows long enough for several vector blocks of the stride-2 path, plus a tail.
+  check({1, 24, 40, 71, 24, 3, 2, 1, 1, 1, 1, 1, 24, "relu", true, false}, "dwconv_f32__", rng);
+  check({1, 16, 33, 100, 16, 5, 2, 1, 2, 2, 2, 2, 16, "hardswish", true, true}, "dwconv_f32__", rng);
 }
 
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(ConvFastTest);
