@@ -20,6 +20,7 @@ constexpr Command kCommands[] = {
     {"bench", "time repeated runs of a model (latency distribution)", synet::cli::cmd_bench},
     {"eval", "AUROC, MaxF, AP, PRE/REC/FPR/FNR and object-centric FPR of models on images + masks",
      synet::cli::cmd_eval},
+    {"synth", "paste synthetic negatives (obstacle cutouts) into the ground region of images", synet::cli::cmd_synth},
     {"run", "camera/video/folder -> traversability grid and STOP decision -> CAN", synet::cli::cmd_run},
 };
 

@@ -5,7 +5,7 @@ target_link_libraries(npy_compare PRIVATE synet_npy)
 set(BUNDLED ${PROJECT_SOURCE_DIR}/models/bundled)
 set(EXPECT_FAIL ${CMAKE_CURRENT_SOURCE_DIR}/expect_failure.sh)
 add_test(NAME cli_help COMMAND synet --help)
-add_test(NAME cli_help_each COMMAND sh -c "for c in convert inspect infer bench run eval; do $<TARGET_FILE:synet> $c --help >/dev/null || exit 1; done")
+add_test(NAME cli_help_each COMMAND sh -c "for c in convert inspect infer bench run eval synth; do $<TARGET_FILE:synet> $c --help >/dev/null || exit 1; done")
 
 add_test(NAME cli_convert_bundled COMMAND synet convert ${BUNDLED}/lort_tiny.onnx -o ${CMAKE_BINARY_DIR}/lort_tiny.synet)
 set_tests_properties(cli_convert_bundled PROPERTIES FIXTURES_SETUP bundled_synet)
@@ -52,3 +52,15 @@ add_test(NAME cli_run_bad_config COMMAND sh ${EXPECT_FAIL} "cannot read config" 
 add_test(NAME cli_eval_needs_masks COMMAND sh ${EXPECT_FAIL} "no image had a usable mask" $<TARGET_FILE:synet> eval -m ${BUNDLED}/lort_tiny.onnx --images ${RUN_DIR} --masks /nonexistent)
 set_tests_properties(cli_run_missing_source cli_run_bad_config cli_eval_needs_masks PROPERTIES DEPENDS cli_run_frames_stdout LABELS cli)
 set_tests_properties(cli_run_frames_stdout PROPERTIES LABELS cli)
+
+# synth -> eval round trip on the same generated frames with the bundled obstacle cutouts;
+# the same seed must give byte-identical output.
+set(SYNTH_DIR ${CMAKE_CURRENT_BINARY_DIR}/synth)
+add_test(NAME cli_synth_eval COMMAND sh -c
+  "rm -rf ${SYNTH_DIR} ${SYNTH_DIR}2 && \
+   $<TARGET_FILE:synet> synth --images ${RUN_DIR} --objects ${CMAKE_SOURCE_DIR}/models/bundled/obstacles -o ${SYNTH_DIR} --seed 9 && \
+   $<TARGET_FILE:synet> synth --images ${RUN_DIR} --objects ${CMAKE_SOURCE_DIR}/models/bundled/obstacles -o ${SYNTH_DIR}2 --seed 9 && \
+   cmp ${SYNTH_DIR}/images/f1.png ${SYNTH_DIR}2/images/f1.png && cmp ${SYNTH_DIR}/objects/f2.png ${SYNTH_DIR}2/objects/f2.png && \
+   $<TARGET_FILE:synet> eval -m ${BUNDLED}/lort_tiny.onnx --images ${SYNTH_DIR}/images --masks ${SYNTH_DIR}/masks \
+     --objects ${SYNTH_DIR}/objects --json ${SYNTH_DIR}/m.json && grep -q auroc ${SYNTH_DIR}/m.json")
+set_tests_properties(cli_synth_eval PROPERTIES DEPENDS cli_run_frames_stdout LABELS cli)

@@ -1,4 +1,4 @@
-add_executable(synet_vision_tests vision_test.cpp)
+add_executable(synet_vision_tests vision_test.cpp synth_test.cpp)
 target_link_libraries(synet_vision_tests PRIVATE synet_vision GTest::gtest_main)
 synet_set_warnings(synet_vision_tests)
 gtest_discover_tests(synet_vision_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
