@@ -94,13 +94,13 @@ if(SYNET_BUILD_TOOLS)
 
   # Camera / video / image I/O and preprocessing for `synet run` (OpenCV is
   # for pixels only; the runtime and kernels never link it).
-  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio photo)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio photo highgui)
   file(GLOB SYNET_VISION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/vision/*.cpp)
   add_library(synet_vision STATIC ${SYNET_VISION_SOURCES})
   target_include_directories(synet_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps/vision)
   target_include_directories(synet_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
   target_link_libraries(synet_vision PUBLIC synet_runtime synet_npy synet_grid opencv_core opencv_imgproc
-                        opencv_imgcodecs opencv_videoio opencv_photo)
+                        opencv_imgcodecs opencv_videoio opencv_photo opencv_highgui)
   synet_set_warnings(synet_vision)
 
   file(GLOB SYNET_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/synet/*.cpp)

@@ -4,6 +4,7 @@
 // supervised by the safety monitor. Capture runs on its own thread and only
 // the newest frame is processed.
 #include <atomic>
+#include <filesystem>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -17,6 +18,7 @@
 #include "decision_output_factory.h"
 #include "frame_source.h"
 #include "model_source.h"
+#include "overlay.h"
 #include "preprocess.h"
 #include "realtime.h"
 #include "run_config.h"
@@ -50,6 +52,9 @@ int cmd_run(int argc, char** argv) {
       {"--fps", "", true, false, "pace for folders and video files (default 10; 0 = as fast as possible)"},
       {"--loop", "", false, false, "restart folders and video files at the end"},
       {"--no-status", "", false, false, "no live status line"},
+      {"--save-overlay", "", true, false, "write each frame's heat overlay (grid, corridor, STOP) as DIR/frame_NNNNNN.jpg"},
+      {"--overlay-every", "", true, false, "with --save-overlay: every Nth frame (default 1)"},
+      {"--show", "", false, false, "show the overlay in a window (needs a display)"},
   };
   ParsedArgs args;
   std::string err;
@@ -124,6 +129,20 @@ int cmd_run(int argc, char** argv) {
   std::fprintf(stderr, "synet run: preprocessing %s; budget %.1f ms/frame\n", spec->describe().c_str(),
                cfg->safety.frame_budget_ms);
 
+  const std::string overlay_dir = args.get("--save-overlay");
+  const long overlay_every = std::max(1L, std::atol(args.get("--overlay-every", "1").c_str()));
+  bool show = args.has("--show");
+  if (!overlay_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(overlay_dir, ec);
+    if (ec) return fail("--save-overlay", IoError("cannot create '" + overlay_dir + "': " + ec.message()));
+  }
+  if (show && std::getenv("DISPLAY") == nullptr && std::getenv("WAYLAND_DISPLAY") == nullptr) {
+    std::fprintf(stderr, "synet run: warning: --show needs a display (DISPLAY is not set); not showing\n");
+    show = false;
+  }
+  cv::Mat overlay;
+
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   // Files replayed with --fps 0 are processed frame by frame; a paced file or a
@@ -197,6 +216,28 @@ int cmd_run(int argc, char** argv) {
     timer.record(app::kStageTotal, ms_since(frame.stamp));
     ++processed;
     stops += d.stop;
+    // Pictures are drawn after the decision went out, so they never delay it.
+    if ((!overlay_dir.empty() && processed % static_cast<uint64_t>(overlay_every) == 0) || show) {
+      app::OverlayInput oi;
+      oi.frame = &frame.image;
+      oi.scores = {mapper->map(), mapper->rows(), mapper->cols()};
+      oi.grid = d.grid;
+      oi.corridor = &corridor;
+      oi.ground_grid = ground;
+      oi.stop = d.stop;
+      oi.reason = bridge::stop_reason_name(d.reason);
+      oi.faults = d.fault_bits;
+      oi.latency_ms = d.latency_ms;
+      oi.frame_index = frame.seq;
+      app::draw_overlay(oi, &overlay);
+      if (!overlay_dir.empty()) {
+        char name[64];
+        std::snprintf(name, sizeof name, "/frame_%06llu.jpg", static_cast<unsigned long long>(frame.seq));
+        if (!app::write_image(overlay_dir + name, overlay))
+          std::fprintf(stderr, "\nsynet run: cannot write %s%s\n", overlay_dir.c_str(), name);
+      }
+      if (show) app::show_image("synet run", overlay);
+    }
     if (status_line)
       std::fprintf(stderr, "\r frame %6llu  %s %-8s  %6.1f ms  dropped %llu  misses %u  faults 0x%02x   ",
                    static_cast<unsigned long long>(frame.seq), d.stop ? "STOP" : "go  ", bridge::stop_reason_name(d.reason),
