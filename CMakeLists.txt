@@ -79,7 +79,6 @@ synet_set_warnings(synet_eval)
 
 # ---- firmware bridge: traversability grids and the STOP decision (Eigen) ----
 add_subdirectory(firmware_bridge/grid)
-add_subdirectory(firmware_bridge)  # CAN protocol, C99 decoder, encoder/transports, controller sim
 
 if(SYNET_BUILD_TOOLS)
   # Debian's ONNXConfig needs protobuf found first.
