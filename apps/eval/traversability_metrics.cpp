@@ -74,6 +74,44 @@ PixelMetrics PixelMetricAccumulator::compute() const {
   return m;
 }
 
+void PixelMetricAccumulator::pr_curve(std::vector<double>* recall, std::vector<double>* precision) const {
+  recall->clear();
+  precision->clear();
+  double P = 0;
+  for (uint64_t v : pos_) P += static_cast<double>(v);
+  if (P == 0) return;
+  double tp = 0, fp = 0;
+  for (int b = ScoreHistogram::kBins - 1; b >= 0; --b) {
+    const double dp = static_cast<double>(pos_[static_cast<size_t>(b)]), dn = static_cast<double>(neg_[static_cast<size_t>(b)]);
+    if (dp == 0 && dn == 0) continue;
+    tp += dp;
+    fp += dn;
+    recall->push_back(tp / P);
+    precision->push_back(tp / (tp + fp));
+  }
+}
+
+void PixelMetricAccumulator::densities(int bins, std::vector<double>* centres, std::vector<double>* pos,
+                                       std::vector<double>* neg) const {
+  bins = std::clamp(bins, 1, ScoreHistogram::kBins);
+  centres->assign(static_cast<size_t>(bins), 0);
+  pos->assign(static_cast<size_t>(bins), 0);
+  neg->assign(static_cast<size_t>(bins), 0);
+  double tp = 0, tn = 0;
+  for (int b = 0; b < ScoreHistogram::kBins; ++b) {
+    const size_t o = static_cast<size_t>(static_cast<int64_t>(b) * bins / ScoreHistogram::kBins);
+    (*pos)[o] += static_cast<double>(pos_[static_cast<size_t>(b)]);
+    (*neg)[o] += static_cast<double>(neg_[static_cast<size_t>(b)]);
+    tp += static_cast<double>(pos_[static_cast<size_t>(b)]);
+    tn += static_cast<double>(neg_[static_cast<size_t>(b)]);
+  }
+  for (int o = 0; o < bins; ++o) {
+    (*centres)[static_cast<size_t>(o)] = h_.lo() + (o + 0.5) * (static_cast<double>(h_.hi()) - h_.lo()) / bins;
+    if (tp > 0) (*pos)[static_cast<size_t>(o)] /= tp;
+    if (tn > 0) (*neg)[static_cast<size_t>(o)] /= tn;
+  }
+}
+
 ObjectFprAccumulator::ObjectFprAccumulator(ScoreHistogram h) : h_(h), count_(ScoreHistogram::kBins, 0) {}
 
 void ObjectFprAccumulator::add(const float* scores, const uint8_t* mask, size_t n) {

@@ -55,6 +55,12 @@ class PixelMetricAccumulator {
   // else is counted as ignored too). NaN scores are ignored.
   void add(const float* scores, const uint8_t* labels, std::size_t n);
   PixelMetrics compute() const;
+  // (recall, precision) at every occupied bin edge, threshold descending.
+  void pr_curve(std::vector<double>* recall, std::vector<double>* precision) const;
+  // Score densities (each sums to 1 over its bins) of traversable and
+  // non-traversable pixels in `bins` equal bins over the histogram range;
+  // centres gets the bin centres.
+  void densities(int bins, std::vector<double>* centres, std::vector<double>* pos, std::vector<double>* neg) const;
 
  private:
   ScoreHistogram h_;

@@ -14,6 +14,7 @@
 #include "bench_stats.h"
 #include "bench_trace.h"
 #include "cli.h"
+#include "plots.h"
 #include "commands.h"
 #include "model_source.h"
 
@@ -77,6 +78,7 @@ int cmd_bench(int argc, char** argv) {
       {"--input", "-i", true, true, "NAME=FILE.npy input data (default: fixed pseudo-random values)"},
       {"--json", "", false, false, "print one JSON object with every number instead of text"},
       {"--profile", "", false, false, "per-op table (time, share, MACs, GFLOP/s) and per-op-type totals"},
+      {"--plot", "", true, false, "FILE.png: histogram of the timed runs' latency"},
       {"--profile-runs", "", true, false, "profiled runs averaged by --profile (default 10)"},
       {"--trace", "", true, false, "FILE.json: Chrome trace (chrome://tracing, Perfetto) of a profiled run"},
       {"--compare", "", false, false, "also time OpenCV DNN and ONNX Runtime on the same ONNX model"},
@@ -173,6 +175,19 @@ int cmd_bench(int argc, char** argv) {
     return 1;
   }
   const LatencyStats stats = compute_stats(ms);
+  if (args.has("--plot")) {
+    app::PlotSpec ps;
+    ps.title = "synet bench: " + model_path + " (" + std::to_string(ms.size()) + " runs, " +
+               std::to_string(session.num_threads()) + " threads, " + session.isa() + ")";
+    ps.x_label = "latency (ms)";
+    ps.y_label = "runs";
+    ps.x_max = 0;  // fit
+    const Status st = app::plot_histogram(ps, ms, 40, args.get("--plot"));
+    if (!st.ok()) {
+      std::fprintf(stderr, "synet bench: %s\n", st.to_string().c_str());
+      return 1;
+    }
+  }
 
   Profile prof;
   if (profile) {

@@ -20,6 +20,7 @@
 #include "commands.h"
 #include "frame_source.h"
 #include "model_source.h"
+#include "plots.h"
 #include "preprocess.h"
 #include "score_map.h"
 #include "traversability_metrics.h"
@@ -88,6 +89,9 @@ int cmd_eval(int argc, char** argv) {
       {"--csv", "", true, false, "write the metric table as CSV"},
       {"--json", "", true, false, "write the metrics as JSON"},
       {"--fpr-csv", "", true, false, "write the object-centric FPR sweep as CSV (needs --objects)"},
+      {"--pr-curve", "", true, false, "FILE.png: precision-recall curves of every model"},
+      {"--density", "", true, false, "FILE.png: score densities, traversable vs non-traversable, per model"},
+      {"--fpr-plot", "", true, false, "FILE.png: object-centric FPR vs threshold, every model (needs --objects)"},
   };
   ParsedArgs args;
   std::string err;
@@ -198,6 +202,10 @@ int cmd_eval(int argc, char** argv) {
     if (!f) std::fprintf(stderr, "synet eval: cannot write '%s'\n", path.c_str());
     return static_cast<bool>(f);
   };
+  auto report = [](const Status& st) {
+    if (!st.ok()) std::fprintf(stderr, "synet eval: %s\n", st.to_string().c_str());
+    return st.ok();
+  };
   bool ok = true;
   if (args.has("--csv")) ok &= write(args.get("--csv"), csv);
   if (args.has("--json")) ok &= write(args.get("--json"), json);
@@ -226,6 +234,41 @@ int cmd_eval(int argc, char** argv) {
       if (k % 4 == 0) std::printf("\n");
     }
     if (args.has("--fpr-csv")) ok &= write(args.get("--fpr-csv"), fcsv);
+    if (args.has("--fpr-plot")) {
+      std::vector<app::Series> lines;
+      for (size_t i = 0; i < models.size(); ++i) {
+        app::Series se{fs::path(models[i]->path).filename().string(), {}, {}};
+        for (const auto& p : curves[i]) {
+          se.x.push_back(p.threshold);
+          se.y.push_back(p.fpr);
+        }
+        lines.push_back(std::move(se));
+      }
+      app::PlotSpec ps{"object-centric FPR (inserted obstacles)", "threshold", "FPR", -1, 1, 0, 1, 640, 420};
+      ok &= report(app::plot_lines(ps, lines, args.get("--fpr-plot")));
+    }
+  }
+  if (args.has("--pr-curve")) {
+    std::vector<app::Series> lines;
+    for (auto& m : models) {
+      app::Series se{fs::path(m->path).filename().string(), {}, {}};
+      m->pixels.pr_curve(&se.x, &se.y);
+      lines.push_back(std::move(se));
+    }
+    app::PlotSpec ps{"precision-recall (positive = traversable)", "recall", "precision", 0, 1, 0, 1, 640, 420};
+    ok &= report(app::plot_lines(ps, lines, args.get("--pr-curve")));
+  }
+  if (args.has("--density")) {
+    std::vector<app::Series> lines;
+    for (auto& m : models) {
+      std::vector<double> c, p, n;
+      m->pixels.densities(80, &c, &p, &n);
+      const std::string name = fs::path(m->path).filename().string();
+      lines.push_back({name + " traversable", c, p});
+      lines.push_back({name + " non-trav.", c, n});
+    }
+    app::PlotSpec ps{"score density", "score", "fraction of pixels", -1, 1, 0, 0, 640, 420};
+    ok &= report(app::plot_lines(ps, lines, args.get("--density")));
   }
   return ok ? 0 : 1;
 }

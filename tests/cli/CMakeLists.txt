@@ -62,5 +62,7 @@ add_test(NAME cli_synth_eval COMMAND sh -c
    $<TARGET_FILE:synet> synth --images ${RUN_DIR} --objects ${CMAKE_SOURCE_DIR}/models/bundled/obstacles -o ${SYNTH_DIR}2 --seed 9 && \
    cmp ${SYNTH_DIR}/images/f1.png ${SYNTH_DIR}2/images/f1.png && cmp ${SYNTH_DIR}/objects/f2.png ${SYNTH_DIR}2/objects/f2.png && \
    $<TARGET_FILE:synet> eval -m ${BUNDLED}/lort_tiny.onnx --images ${SYNTH_DIR}/images --masks ${SYNTH_DIR}/masks \
-     --objects ${SYNTH_DIR}/objects --json ${SYNTH_DIR}/m.json && grep -q auroc ${SYNTH_DIR}/m.json")
+     --objects ${SYNTH_DIR}/objects --json ${SYNTH_DIR}/m.json --pr-curve ${SYNTH_DIR}/pr.png --density ${SYNTH_DIR}/d.png \
+     --fpr-plot ${SYNTH_DIR}/f.png && grep -q auroc ${SYNTH_DIR}/m.json && test -s ${SYNTH_DIR}/pr.png && test -s ${SYNTH_DIR}/f.png && \
+   $<TARGET_FILE:synet> bench ${BUNDLED}/lort_tiny.onnx --runs 5 --plot ${SYNTH_DIR}/lat.png > /dev/null && test -s ${SYNTH_DIR}/lat.png")
 set_tests_properties(cli_synth_eval PROPERTIES DEPENDS cli_run_frames_stdout LABELS cli)
