@@ -13,3 +13,7 @@ synet_set_warnings(synet_sgemm_bench)
 add_executable(synet_conv_bench conv_bench.cpp)
 target_link_libraries(synet_conv_bench PRIVATE synet_runtime synet_internal synet_fma_peak benchmark::benchmark)
 synet_set_warnings(synet_conv_bench)
+
+add_executable(synet_attention_bench attention_bench.cpp)
+target_link_libraries(synet_attention_bench PRIVATE synet_runtime synet_internal synet_fma_peak benchmark::benchmark)
+synet_set_warnings(synet_attention_bench)

@@ -46,6 +46,7 @@ Expected<Graph> import_model(std::span<const std::byte> bytes, const ImportOptio
   if (options.fuse) {
     SYNET_RETURN_IF_ERROR(fuse_layernorm(g));
     SYNET_RETURN_IF_ERROR(fuse_gelu(g));
+    SYNET_RETURN_IF_ERROR(fuse_attention(g));
     SYNET_RETURN_IF_ERROR(fuse_hardswish(g));
     SYNET_RETURN_IF_ERROR(fuse_conv_activation(g));
   }

@@ -25,6 +25,8 @@ Status fuse_layernorm(Graph& g);
 Status fuse_gelu(Graph& g);
 // x * HardSigmoid(x, 1/6, 0.5) -> HardSwish (pre-opset-14 exports).
 Status fuse_hardswish(Graph& g);
+// MatMul(Q, Kt) [scaled] -> Softmax(-1) -> MatMul(., V) -> Attention.
+Status fuse_attention(Graph& g);
 // Conv [+ Add residual] [+ Relu | Clip | HardSwish] -> one Conv.
 Status fuse_conv_activation(Graph& g);
 // Nodes that reach no output, unused tensors and storage dropped; tensors renumbered.

@@ -62,6 +62,7 @@ constexpr OpName kOpNames[] = {
     {OpType::kTanh, "Tanh"},
     {OpType::kReduceMax, "ReduceMax"},
     {OpType::kIdentity, "Identity"},
+    {OpType::kAttention, "Attention"},
 };
 }  // namespace
 

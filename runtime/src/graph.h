@@ -108,6 +108,10 @@ enum class OpType : uint16_t {
   kTanh,
   kReduceMax,
   kIdentity,
+  kAttention,  // SyNeT-specific, fused by the importer from MatMul(Q, K^T) [*
+               // scale] -> Softmax(-1) -> MatMul(., V): inputs Q [.., S_q, D],
+               // K [.., S_k, D] (or [.., D, S_k] with `k_transposed` = 1),
+               // V [.., S_k, D_v]; attribute `scale` (required)
   kCount  // keep last
 };
 

@@ -23,6 +23,7 @@ constexpr OpDef kComputeOps[] = {
     {OpType::kReduceMax, reduce_infer, reduce_create, reduce_macs, false, false},
     {OpType::kResize, resize_infer, resize_create, resize_macs, false, false},
     {OpType::kGelu, gelu_infer, gelu_create, gelu_macs, false, false},
+    {OpType::kAttention, attention_infer, attention_create, attention_macs, false, false},
 };
 }  // namespace
 

@@ -1,0 +1,12 @@
+// Flash attention built with this directory's ISA flags (attention_impl.h).
+#include "common/attention_impl.h"
+
+namespace synet {
+
+const AttentionUkernel& attention_ukernel_avx2() {
+  static const AttentionUkernel k{attention_range, attention_slot_floats, kRows, kKeyChunk, kKeyTile,
+                                  "attn_f32_flash_6x16__avx2"};
+  return k;
+}
+
+}  // namespace synet

@@ -1,0 +1,130 @@
+// Attention (SyNeT-specific; the importer fuses it, see pass_fuse_attention):
+//   Y = softmax(scale · Q · Kᵀ, axis = -1) · V
+// Q [..., S_q, D], K [..., S_k, D] (or [..., D, S_k] with k_transposed = 1),
+// V [..., S_k, D_v] -> Y [..., S_q, D_v]. The leading dims (batch, heads) are
+// equal on all three: no broadcasting. Attribute `scale` is required, so a
+// node that means another attention (ONNX's own defaults scale to 1/sqrt(D))
+// cannot run with a silently different one.
+#include <cmath>
+
+#include "common/attention.h"
+#include "ops/compute/compute_common.h"
+#include "ops/compute/compute_defs.h"
+#include "ref/attention_ref.h"
+#include "str_cat.h"
+
+namespace synet::compute {
+
+namespace {
+
+struct AttentionPlanned {
+  AttentionParams p;
+  Shape out;
+};
+
+Expected<AttentionPlanned> plan_attention(const NodeView& v) {
+  SYNET_RETURN_IF_ERROR(check_arity(v, 3, 3, 1, 1));
+  SYNET_RETURN_IF_ERROR(check_attrs(v, {{"scale", AttrType::kFloat}, {"k_transposed", AttrType::kInt}}));
+  SYNET_RETURN_IF_ERROR(require_float(v, 0, "Q"));
+  SYNET_RETURN_IF_ERROR(require_float(v, 1, "K"));
+  SYNET_RETURN_IF_ERROR(require_float(v, 2, "V"));
+  if (v.node.find_attr("scale") == nullptr)
+    return InvalidModel(cat(v.where(), "required attribute 'scale' is missing"));
+  const float scale = v.node.attr_float("scale", 1.f);
+  if (!std::isfinite(scale)) return InvalidModel(cat(v.where(), "attribute 'scale' = ", scale, " must be finite"));
+  const int64_t kt = v.node.attr_int("k_transposed", 0);
+  if (kt != 0 && kt != 1) return InvalidModel(cat(v.where(), "attribute 'k_transposed' = ", kt, " must be 0 or 1"));
+
+  const Shape& qs = v.input(0)->shape;
+  const Shape& ks = v.input(1)->shape;
+  const Shape& vs = v.input(2)->shape;
+  if (qs.rank < 2)
+    return InvalidModel(cat(v.where(), "Q must have rank >= 2 ([..., S_q, D]), got ", qs.to_string()));
+  if (ks.rank != qs.rank || vs.rank != qs.rank)
+    return InvalidModel(cat(v.where(), "Q, K and V must have the same rank, got Q ", qs.to_string(), ", K ",
+                            ks.to_string(), ", V ", vs.to_string()));
+  const int r = qs.rank;
+  AttentionPlanned plan;
+  plan.p.batch = 1;
+  for (int i = 0; i < r - 2; ++i) {
+    if (ks[i] != qs[i] || vs[i] != qs[i])
+      return InvalidModel(cat(v.where(), "leading dims must be equal (no broadcasting): Q ", qs.to_string(), ", K ",
+                              ks.to_string(), ", V ", vs.to_string(), " differ at axis ", i));
+    plan.p.batch *= qs[i];
+  }
+  plan.p.s_q = qs[r - 2];
+  plan.p.d = qs[r - 1];
+  plan.p.k_transposed = kt == 1;
+  plan.p.s_k = plan.p.k_transposed ? ks[r - 1] : ks[r - 2];
+  const int64_t kd = plan.p.k_transposed ? ks[r - 2] : ks[r - 1];
+  const char* k_layout = plan.p.k_transposed ? "[..., D, S_k] (k_transposed = 1)" : "[..., S_k, D]";
+  if (kd != plan.p.d)
+    return InvalidModel(cat(v.where(), "K ", ks.to_string(), " laid out as ", k_layout, " has D = ", kd, ", but Q ",
+                            qs.to_string(), " has D = ", plan.p.d));
+  if (vs[r - 2] != plan.p.s_k)
+    return InvalidModel(cat(v.where(), "V ", vs.to_string(), " has ", vs[r - 2], " rows, but K ", ks.to_string(),
+                            " laid out as ", k_layout, " has S_k = ", plan.p.s_k, " keys"));
+  if (plan.p.s_k < 1)
+    return InvalidModel(cat(v.where(), "there must be at least one key (S_k = 0 in K ", ks.to_string(), ")"));
+  plan.p.d_v = vs[r - 1];
+  plan.p.scale = scale;
+  plan.out = qs;
+  plan.out[r - 1] = plan.p.d_v;
+  SYNET_RETURN_IF_ERROR(check_shape(v, plan.out, "output Y"));
+  return plan;
+}
+
+class AttentionRefKernel final : public Kernel {
+ public:
+  AttentionRefKernel(const AttentionParams& p, int threads) : p_(p), threads_(threads < 1 ? 1 : threads) {}
+  size_t scratch_bytes() const override { return attention_ref_scratch_floats(p_, threads_) * sizeof(float); }
+  const char* name() const override { return "attention_f32_ref"; }
+  Status run(const KernelArgs& a) override {
+    attention_f32_ref(p_, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), a.inputs[2].as<const float>(),
+                      a.outputs[0].as<float>(), static_cast<float*>(a.scratch), threads_, a.pool);
+    return {};
+  }
+
+ private:
+  AttentionParams p_;
+  int threads_;
+};
+
+class AttentionFlashKernel final : public Kernel {
+ public:
+  explicit AttentionFlashKernel(const AttentionPlan& plan) : plan_(plan) {}
+  size_t scratch_bytes() const override { return plan_.scratch_bytes(); }
+  const char* name() const override { return plan_.uk.name; }
+  Status run(const KernelArgs& a) override {
+    attention_run(plan_, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), a.inputs[2].as<const float>(),
+                  a.outputs[0].as<float>(), a.scratch, a.pool);
+    return {};
+  }
+
+ private:
+  AttentionPlan plan_;
+};
+
+}  // namespace
+
+Status attention_infer(const NodeView& v) {
+  SYNET_ASSIGN_OR_RETURN(AttentionPlanned plan, plan_attention(v));
+  set_output(v, 0, DType::kFloat32, plan.out);
+  return {};
+}
+
+Expected<std::unique_ptr<Kernel>> attention_create(const NodeView& v, const KernelConfig& config) {
+  SYNET_ASSIGN_OR_RETURN(AttentionPlanned plan, plan_attention(v));
+  if (config.isa == IsaLevel::kScalar) return make_kernel<AttentionRefKernel>(plan.p, config.num_threads);
+  return make_kernel<AttentionFlashKernel>(attention_plan(attention_ukernel(config.isa), plan.p, config.num_threads));
+}
+
+// The two matrix products; the softmax's exps are not multiply-accumulates.
+uint64_t attention_macs(const NodeView& v) {
+  auto plan = plan_attention(v);
+  if (!plan.ok()) return 0;
+  const AttentionParams& p = plan->p;
+  return mul_macs({p.batch, p.s_q, p.s_k, p.d + p.d_v});
+}
+
+}  // namespace synet::compute
