@@ -1,4 +1,7 @@
 // Gelu: SyNeT's fused op for x*0.5*(1+erf(x/sqrt(2))) (ONNX opset-20 Gelu, exact form).
+#include <string>
+
+#include "common/vecops_run.h"
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
 #include "ref/gelu_ref.h"
@@ -17,13 +20,24 @@ Status check_gelu(const NodeView& v) {
   return require_float(v, 0, "X");
 }
 
+// vec == nullptr (kScalar) runs the reference kernel (std::erf); the vector
+// kernels use vec_math.h's verf (|error| <= 3e-7).
 class GeluKernel final : public Kernel {
  public:
-  const char* name() const override { return "gelu_f32_ref"; }
+  explicit GeluKernel(const VecOps* vec)
+      : vec_(vec), name_(vec ? std::string("gelu_f32__") + vec->isa : "gelu_f32_ref") {}
+  const char* name() const override { return name_.c_str(); }
   Status run(const KernelArgs& a) override {
-    gelu_f32_ref(a.inputs[0].as<const float>(), a.outputs[0].as<float>(), a.inputs[0].numel(), a.pool);
+    if (vec_ != nullptr)
+      gelu_f32_vec(*vec_, a.inputs[0].as<const float>(), a.outputs[0].as<float>(), a.inputs[0].numel(), a.pool);
+    else
+      gelu_f32_ref(a.inputs[0].as<const float>(), a.outputs[0].as<float>(), a.inputs[0].numel(), a.pool);
     return {};
   }
+
+ private:
+  const VecOps* vec_;
+  std::string name_;
 };
 
 }  // namespace
@@ -34,9 +48,9 @@ Status gelu_infer(const NodeView& v) {
   return {};
 }
 
-Expected<std::unique_ptr<Kernel>> gelu_create(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> gelu_create(const NodeView& v, const KernelConfig& config) {
   SYNET_RETURN_IF_ERROR(check_gelu(v));
-  return make_kernel<GeluKernel>();
+  return make_kernel<GeluKernel>(vec_ops(config.isa));
 }
 
 uint64_t gelu_macs(const NodeView& v) { return output_numel_macs(v); }

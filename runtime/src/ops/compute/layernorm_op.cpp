@@ -1,6 +1,9 @@
 // LayerNormalization (opset 17): normalizes over axes [axis, rank).
 #include <cmath>
 
+#include <string>
+
+#include "common/vecops_run.h"
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
 #include "ref/layernorm_ref.h"
@@ -53,19 +56,27 @@ Expected<LayerNormParams> parse_layernorm(const NodeView& v) {
   return p;
 }
 
+// vec == nullptr (kScalar) runs the reference kernel.
 class LayerNormKernel final : public Kernel {
  public:
-  explicit LayerNormKernel(const LayerNormParams& p) : p_(p) {}
-  const char* name() const override { return "layernorm_f32_ref"; }
+  LayerNormKernel(const LayerNormParams& p, const VecOps* vec)
+      : p_(p), vec_(vec), name_(vec ? std::string("layernorm_f32__") + vec->isa : "layernorm_f32_ref") {}
+  const char* name() const override { return name_.c_str(); }
   Status run(const KernelArgs& a) override {
     const float* bias = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
-    layernorm_f32_ref(p_, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), bias,
-                      a.outputs[0].as<float>(), a.pool);
+    if (vec_ != nullptr)
+      layernorm_f32_vec(*vec_, p_, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), bias,
+                        a.outputs[0].as<float>(), a.pool);
+    else
+      layernorm_f32_ref(p_, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), bias,
+                        a.outputs[0].as<float>(), a.pool);
     return {};
   }
 
  private:
   LayerNormParams p_;
+  const VecOps* vec_;
+  std::string name_;
 };
 
 }  // namespace
@@ -76,9 +87,9 @@ Status layernorm_infer(const NodeView& v) {
   return {};
 }
 
-Expected<std::unique_ptr<Kernel>> layernorm_create(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> layernorm_create(const NodeView& v, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(LayerNormParams p, parse_layernorm(v));
-  return make_kernel<LayerNormKernel>(p);
+  return make_kernel<LayerNormKernel>(p, vec_ops(config.isa));
 }
 
 uint64_t layernorm_macs(const NodeView& v) { return mul_macs({static_cast<int64_t>(output_numel_macs(v)), 2}); }

@@ -1,4 +1,7 @@
 // MaxPool, AveragePool (2-D, NCHW) and GlobalAveragePool (any spatial rank).
+#include <string>
+
+#include "common/vecops_run.h"
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
 #include "ops/compute/spatial.h"
@@ -79,21 +82,38 @@ Shape pool_output_shape(const NodeView& v, const PoolParams& p) {
   return Shape{xs[0], xs[1], p.out_h, p.out_w};
 }
 
+// Kernel name: "maxpool_f32_ref" / "maxpool_f32__avx512" ...
+std::string kernel_name(const char* op, const VecOps* vec) {
+  return vec ? std::string(op) + "_f32__" + vec->isa : std::string(op) + "_f32_ref";
+}
+
+// vec == nullptr (kScalar) runs the reference kernels.
 class PoolKernel final : public Kernel {
  public:
-  PoolKernel(const PoolParams& p, bool is_max) : p_(p), is_max_(is_max) {}
-  const char* name() const override { return is_max_ ? "maxpool_f32_ref" : "avgpool_f32_ref"; }
+  PoolKernel(const PoolParams& p, bool is_max, const VecOps* vec)
+      : p_(p), is_max_(is_max), vec_(vec), name_(kernel_name(is_max ? "maxpool" : "avgpool", vec)) {}
+  const char* name() const override { return name_.c_str(); }
   Status run(const KernelArgs& a) override {
-    if (is_max_)
-      maxpool2d_f32_ref(p_, a.inputs[0].as<const float>(), a.outputs[0].as<float>(), a.pool);
-    else
-      avgpool2d_f32_ref(p_, a.inputs[0].as<const float>(), a.outputs[0].as<float>(), a.pool);
+    const float* x = a.inputs[0].as<const float>();
+    float* y = a.outputs[0].as<float>();
+    if (vec_ != nullptr) {
+      if (is_max_)
+        maxpool2d_f32_vec(*vec_, p_, x, y, a.pool);
+      else
+        avgpool2d_f32_vec(*vec_, p_, x, y, a.pool);
+    } else if (is_max_) {
+      maxpool2d_f32_ref(p_, x, y, a.pool);
+    } else {
+      avgpool2d_f32_ref(p_, x, y, a.pool);
+    }
     return {};
   }
 
  private:
   PoolParams p_;
   bool is_max_;
+  const VecOps* vec_;
+  std::string name_;
 };
 
 Status pool_infer(const NodeView& v, bool is_max) {
@@ -102,9 +122,9 @@ Status pool_infer(const NodeView& v, bool is_max) {
   return {};
 }
 
-Expected<std::unique_ptr<Kernel>> pool_create(const NodeView& v, bool is_max) {
+Expected<std::unique_ptr<Kernel>> pool_create(const NodeView& v, bool is_max, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(PoolParams p, parse_pool(v, is_max));
-  return make_kernel<PoolKernel>(p, is_max);
+  return make_kernel<PoolKernel>(p, is_max, vec_ops(config.isa));
 }
 
 uint64_t pool_macs(const NodeView& v) {
@@ -115,15 +135,21 @@ uint64_t pool_macs(const NodeView& v) {
 
 class GlobalAvgPoolKernel final : public Kernel {
  public:
-  GlobalAvgPoolKernel(int64_t outer, int64_t inner) : outer_(outer), inner_(inner) {}
-  const char* name() const override { return "global_avgpool_f32_ref"; }
+  GlobalAvgPoolKernel(int64_t outer, int64_t inner, const VecOps* vec)
+      : outer_(outer), inner_(inner), vec_(vec), name_(kernel_name("global_avgpool", vec)) {}
+  const char* name() const override { return name_.c_str(); }
   Status run(const KernelArgs& a) override {
-    global_avgpool_f32_ref(a.inputs[0].as<const float>(), a.outputs[0].as<float>(), outer_, inner_, a.pool);
+    if (vec_ != nullptr)
+      global_avgpool_f32_vec(*vec_, a.inputs[0].as<const float>(), a.outputs[0].as<float>(), outer_, inner_, a.pool);
+    else
+      global_avgpool_f32_ref(a.inputs[0].as<const float>(), a.outputs[0].as<float>(), outer_, inner_, a.pool);
     return {};
   }
 
  private:
   int64_t outer_, inner_;
+  const VecOps* vec_;
+  std::string name_;
 };
 
 Status check_global(const NodeView& v) {
@@ -137,11 +163,11 @@ Status check_global(const NodeView& v) {
 
 Status maxpool_infer(const NodeView& v) { return pool_infer(v, true); }
 Status avgpool_infer(const NodeView& v) { return pool_infer(v, false); }
-Expected<std::unique_ptr<Kernel>> maxpool_create(const NodeView& v, const KernelConfig&) {
-  return pool_create(v, true);
+Expected<std::unique_ptr<Kernel>> maxpool_create(const NodeView& v, const KernelConfig& config) {
+  return pool_create(v, true, config);
 }
-Expected<std::unique_ptr<Kernel>> avgpool_create(const NodeView& v, const KernelConfig&) {
-  return pool_create(v, false);
+Expected<std::unique_ptr<Kernel>> avgpool_create(const NodeView& v, const KernelConfig& config) {
+  return pool_create(v, false, config);
 }
 uint64_t maxpool_macs(const NodeView& v) { return pool_macs(v); }
 uint64_t avgpool_macs(const NodeView& v) { return pool_macs(v); }
@@ -154,11 +180,11 @@ Status global_avgpool_infer(const NodeView& v) {
   return {};
 }
 
-Expected<std::unique_ptr<Kernel>> global_avgpool_create(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> global_avgpool_create(const NodeView& v, const KernelConfig& config) {
   SYNET_RETURN_IF_ERROR(check_global(v));
   const Shape& x = v.input(0)->shape;
   const int64_t outer = x[0] * x[1];
-  return make_kernel<GlobalAvgPoolKernel>(outer, outer > 0 ? x.numel() / outer : 0);
+  return make_kernel<GlobalAvgPoolKernel>(outer, outer > 0 ? x.numel() / outer : 0, vec_ops(config.isa));
 }
 
 uint64_t global_avgpool_macs(const NodeView& v) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 
+#include "common/vecops_run.h"
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
 #include "ref/resize_ref.h"
@@ -135,11 +136,14 @@ Expected<ResizeConfig> parse_resize(const NodeView& v) {
   return c;
 }
 
+// vec == nullptr (kScalar) runs the reference kernel. The vector path gets
+// int32 column tables and, for linear mode, per-thread scratch rows.
 class ResizeKernel final : public Kernel {
  public:
-  ResizeKernel(const ResizeConfig& c, const Shape& x)
+  ResizeKernel(const ResizeConfig& c, const Shape& x, const VecOps* vec, int threads)
       : rows_(make_resize_axis(c.mode, c.coord, c.nearest, x[2], c.out_h, c.scale_h)),
-        cols_(make_resize_axis(c.mode, c.coord, c.nearest, x[3], c.out_w, c.scale_w)) {
+        cols_(make_resize_axis(c.mode, c.coord, c.nearest, x[3], c.out_w, c.scale_w)),
+        slots_(threads > 1 ? threads : 1) {
     p_.planes = x[0] * x[1];
     p_.in_h = x[2];
     p_.in_w = x[3];
@@ -148,18 +152,31 @@ class ResizeKernel final : public Kernel {
     p_.mode = c.mode;
     p_.rows = &rows_;
     p_.cols = &cols_;
+    if (vec != nullptr && make_resize_columns(cols_, x[3], &vcols_)) vec_ = vec;
+    name_ = vec_ ? std::string("resize_f32__") + vec_->isa : "resize_f32_ref";
   }
   ResizeKernel(const ResizeKernel&) = delete;
   ResizeKernel& operator=(const ResizeKernel&) = delete;
-  const char* name() const override { return "resize_f32_ref"; }
+  const char* name() const override { return name_.c_str(); }
+  size_t scratch_bytes() const override {
+    return vec_ ? static_cast<size_t>(slots_) * resize_slot_floats(p_) * sizeof(float) : 0;
+  }
   Status run(const KernelArgs& a) override {
-    resize2d_f32_ref(p_, a.inputs[0].as<const float>(), a.outputs[0].as<float>(), a.pool);
+    if (vec_ != nullptr)
+      resize2d_f32_vec(*vec_, p_, vcols_, a.inputs[0].as<const float>(), a.outputs[0].as<float>(),
+                       static_cast<float*>(a.scratch), slots_, a.pool);
+    else
+      resize2d_f32_ref(p_, a.inputs[0].as<const float>(), a.outputs[0].as<float>(), a.pool);
     return {};
   }
 
  private:
   ResizeAxisTable rows_, cols_;
   ResizeParams p_;
+  int slots_;
+  const VecOps* vec_ = nullptr;
+  ResizeColumns vcols_;
+  std::string name_;
 };
 
 }  // namespace
@@ -171,9 +188,9 @@ Status resize_infer(const NodeView& v) {
   return {};
 }
 
-Expected<std::unique_ptr<Kernel>> resize_create(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> resize_create(const NodeView& v, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(ResizeConfig c, parse_resize(v));
-  return make_kernel<ResizeKernel>(c, v.input(0)->shape);
+  return make_kernel<ResizeKernel>(c, v.input(0)->shape, vec_ops(config.isa), config.num_threads);
 }
 
 uint64_t resize_macs(const NodeView& v) {

@@ -1,6 +1,9 @@
 // Softmax, opset-13 semantics (one axis). Opset < 13 nodes carry
 // legacy_axis_flatten = 1 (set by the importer): softmax over the flattened
 // block [axis, rank), default axis 1.
+#include <string>
+
+#include "common/vecops_run.h"
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
 #include "ref/softmax_ref.h"
@@ -35,17 +38,25 @@ Expected<SoftmaxParams> parse_softmax(const NodeView& v) {
   return p;
 }
 
+// vec == nullptr runs the reference kernel: kScalar, and softmax over an
+// inner axis (inner > 1), which no model we run has.
 class SoftmaxKernel final : public Kernel {
  public:
-  explicit SoftmaxKernel(const SoftmaxParams& p) : p_(p) {}
-  const char* name() const override { return "softmax_f32_ref"; }
+  SoftmaxKernel(const SoftmaxParams& p, const VecOps* vec)
+      : p_(p), vec_(vec), name_(vec ? std::string("softmax_f32__") + vec->isa : "softmax_f32_ref") {}
+  const char* name() const override { return name_.c_str(); }
   Status run(const KernelArgs& a) override {
-    softmax_f32_ref(p_, a.inputs[0].as<const float>(), a.outputs[0].as<float>(), a.pool);
+    if (vec_ != nullptr)
+      softmax_f32_vec(*vec_, p_, a.inputs[0].as<const float>(), a.outputs[0].as<float>(), a.pool);
+    else
+      softmax_f32_ref(p_, a.inputs[0].as<const float>(), a.outputs[0].as<float>(), a.pool);
     return {};
   }
 
  private:
   SoftmaxParams p_;
+  const VecOps* vec_;
+  std::string name_;
 };
 
 }  // namespace
@@ -56,9 +67,9 @@ Status softmax_infer(const NodeView& v) {
   return {};
 }
 
-Expected<std::unique_ptr<Kernel>> softmax_create(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> softmax_create(const NodeView& v, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(SoftmaxParams p, parse_softmax(v));
-  return make_kernel<SoftmaxKernel>(p);
+  return make_kernel<SoftmaxKernel>(p, p.inner == 1 ? vec_ops(config.isa) : nullptr);
 }
 
 uint64_t softmax_macs(const NodeView& v) { return output_numel_macs(v); }

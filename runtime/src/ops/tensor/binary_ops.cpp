@@ -2,6 +2,7 @@
 #include <array>
 #include <string>
 
+#include "common/vecops_run.h"
 #include "ops/tensor/tensor_common.h"
 #include "ops/tensor/tensor_defs.h"
 #include "ref/elementwise_ref.h"
@@ -50,9 +51,12 @@ Status infer_binary(const NodeView& v) {
   return {};
 }
 
+// Float Add/Sub/Mul/Div on a kernel set other than kScalar run the vector
+// kernels (exact: the same IEEE operation per element); everything else,
+// and kScalar, runs binary_ref.
 class BinaryKernel final : public Kernel {
  public:
-  BinaryKernel(const NodeView& v)
+  BinaryKernel(const NodeView& v, const VecOps* vec)
       : op_(to_binary_op(v.node.op)),
         a_type_(v.input(0)->dtype),
         b_type_(v.input(1)->dtype),
@@ -60,9 +64,17 @@ class BinaryKernel final : public Kernel {
         where_(v.where()) {
     const std::array<Shape, 2> shapes = {v.input(0)->shape, v.input(1)->shape};
     plan_ = ref::make_broadcast_plan(v.outputs[0]->shape, shapes);
+    if (vec != nullptr && a_type_ == DType::kFloat32 && b_type_ == DType::kFloat32 && binary_vectorised(op_))
+      vec_ = vec;
+    name_ = vec_ ? std::string("binary_f32__") + vec_->isa : "binary_ref";
   }
-  const char* name() const override { return "binary_ref"; }
+  const char* name() const override { return name_.c_str(); }
   Status run(const KernelArgs& args) override {
+    if (vec_ != nullptr) {
+      binary_f32_vec(*vec_, op_, plan_, args.inputs[0].as<const float>(), args.inputs[1].as<const float>(),
+                     args.outputs[0].as<float>(), args.pool);
+      return {};
+    }
     Status st = ref::binary_ref(op_, a_type_, b_type_, plan_, args.inputs[0].data, args.inputs[1].data, b_numel_,
                                 args.outputs[0].data, args.pool);
     if (!st.ok()) return std::move(st).with_context(where_);
@@ -75,11 +87,13 @@ class BinaryKernel final : public Kernel {
   int64_t b_numel_;
   std::string where_;
   ref::BroadcastPlan plan_;
+  const VecOps* vec_ = nullptr;
+  std::string name_;
 };
 
-Expected<std::unique_ptr<Kernel>> create_binary(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> create_binary(const NodeView& v, const KernelConfig& config) {
   SYNET_RETURN_IF_ERROR(revalidate(v, infer_binary));
-  return make_kernel<BinaryKernel>(v);
+  return make_kernel<BinaryKernel>(v, vec_ops(config.isa));
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <limits>
 #include <string>
 
+#include "common/vecops_run.h"
 #include "ops/tensor/tensor_common.h"
 #include "ops/tensor/tensor_defs.h"
 #include "ref/unary_ref.h"
@@ -42,13 +43,17 @@ Status infer_unary(const NodeView& v) {
   return {};
 }
 
+// Float ops that unary_vectorised() accepts run the vector kernels on a kernel
+// set other than kScalar; integer Neg, Exp, Sqrt and kScalar run unary_ref.
 class UnaryKernel final : public Kernel {
  public:
-  explicit UnaryKernel(const NodeView& v) : op_(to_unary_op(v.node.op)), dtype_(v.input(0)->dtype) {
+  UnaryKernel(const NodeView& v, const VecOps* vec) : op_(to_unary_op(v.node.op)), dtype_(v.input(0)->dtype) {
     params_.alpha = v.node.attr_float("alpha", 0.2f);
     params_.beta = v.node.attr_float("beta", 0.5f);
+    if (vec != nullptr && dtype_ == DType::kFloat32 && unary_vectorised(op_)) vec_ = vec;
+    name_ = vec_ ? std::string("unary_f32__") + vec_->isa : "unary_ref";
   }
-  const char* name() const override { return "unary_ref"; }
+  const char* name() const override { return name_.c_str(); }
   Status run(const KernelArgs& args) override {
     const TensorRef& in = args.inputs[0];
     const TensorRef& out = args.outputs[0];
@@ -57,6 +62,8 @@ class UnaryKernel final : public Kernel {
       ref::neg_i64(in.as<const int64_t>(), out.as<int64_t>(), n, args.pool);
     } else if (dtype_ == DType::kInt32) {
       ref::neg_i32(in.as<const int32_t>(), out.as<int32_t>(), n, args.pool);
+    } else if (vec_ != nullptr) {
+      unary_f32_vec(*vec_, op_, params_, in.as<const float>(), out.as<float>(), n, args.pool);
     } else {
       ref::unary_f32(op_, params_, in.as<const float>(), out.as<float>(), n, args.pool);
     }
@@ -67,11 +74,13 @@ class UnaryKernel final : public Kernel {
   ref::UnaryOp op_;
   DType dtype_;
   ref::UnaryParams params_;
+  const VecOps* vec_ = nullptr;
+  std::string name_;
 };
 
-Expected<std::unique_ptr<Kernel>> create_unary(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> create_unary(const NodeView& v, const KernelConfig& config) {
   SYNET_RETURN_IF_ERROR(revalidate(v, infer_unary));
-  return make_kernel<UnaryKernel>(v);
+  return make_kernel<UnaryKernel>(v, vec_ops(config.isa));
 }
 
 // ---- Clip ----
@@ -119,16 +128,19 @@ Bound make_bound(const NodeView& v, size_t i, const char* attr, double fallback)
   return b;
 }
 
+// Float Clip runs the vector kernel (exact) on a kernel set other than kScalar.
 class ClipKernel final : public Kernel {
  public:
-  explicit ClipKernel(const NodeView& v) : dtype_(v.input(0)->dtype) {
+  ClipKernel(const NodeView& v, const VecOps* vec)
+      : dtype_(v.input(0)->dtype), vec_(dtype_ == DType::kFloat32 ? vec : nullptr) {
+    name_ = vec_ ? std::string("clip_f32__") + vec_->isa : "clip_ref";
     const bool f = dtype_ == DType::kFloat32;
     lo_ = make_bound(v, 1, "min", f ? -std::numeric_limits<double>::infinity() : 0);
     hi_ = make_bound(v, 2, "max", f ? std::numeric_limits<double>::infinity() : 0);
     if (v.input(1) && v.input(1)->is_constant() && !f) lo_i_ = v.input(1)->as<int64_t>()[0];
     if (v.input(2) && v.input(2)->is_constant() && !f) hi_i_ = v.input(2)->as<int64_t>()[0];
   }
-  const char* name() const override { return "clip_ref"; }
+  const char* name() const override { return name_.c_str(); }
   Status run(const KernelArgs& args) override {
     const TensorRef& in = args.inputs[0];
     const TensorRef& out = args.outputs[0];
@@ -139,7 +151,10 @@ class ClipKernel final : public Kernel {
       float lo = static_cast<float>(lo_.value), hi = static_cast<float>(hi_.value);
       if (lo_.from_input && runtime_input(1)) lo = runtime_input(1)->as<const float>()[0];
       if (hi_.from_input && runtime_input(2)) hi = runtime_input(2)->as<const float>()[0];
-      ref::clip_f32(in.as<const float>(), out.as<float>(), out.numel(), lo, hi, args.pool);
+      if (vec_ != nullptr)
+        clip_f32_vec(*vec_, in.as<const float>(), out.as<float>(), out.numel(), lo, hi, args.pool);
+      else
+        ref::clip_f32(in.as<const float>(), out.as<float>(), out.numel(), lo, hi, args.pool);
     } else {
       int64_t lo = lo_i_, hi = hi_i_;
       if (lo_.from_input && runtime_input(1)) lo = runtime_input(1)->as<const int64_t>()[0];
@@ -151,14 +166,16 @@ class ClipKernel final : public Kernel {
 
  private:
   DType dtype_;
+  const VecOps* vec_;
+  std::string name_;
   Bound lo_, hi_;
   int64_t lo_i_ = std::numeric_limits<int64_t>::min();
   int64_t hi_i_ = std::numeric_limits<int64_t>::max();
 };
 
-Expected<std::unique_ptr<Kernel>> create_clip(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> create_clip(const NodeView& v, const KernelConfig& config) {
   SYNET_RETURN_IF_ERROR(revalidate(v, infer_clip));
-  return make_kernel<ClipKernel>(v);
+  return make_kernel<ClipKernel>(v, vec_ops(config.isa));
 }
 
 }  // namespace
