@@ -38,6 +38,10 @@ constexpr Layer kLayers[] = {
     {"stem_7x7s2_3to64_240x320", 3, 240, 320, 64, 7, 2, 1, 1},
     {"depthwise_3x3_960_15x20", 960, 15, 20, 960, 3, 1, 1, 960},
     {"resnet_layer1_3x3_64_56x56", 64, 56, 56, 64, 3, 1, 1, 1},
+    {"resnet_layer3_1x1_1024to256_14x14", 1024, 14, 14, 256, 1, 1, 1, 1},
+    {"resnet_layer3_3x3_256_14x14", 256, 14, 14, 256, 3, 1, 1, 1},
+    {"resnet_layer4_3x3_512_7x7", 512, 7, 7, 512, 3, 1, 1, 1},
+    {"resnet_layer4_1x1_512to2048_7x7", 512, 7, 7, 2048, 1, 1, 1, 1},
 };
 
 bool cpu_runs(IsaLevel isa) { return isa_supported(isa, cpu_features()); }
