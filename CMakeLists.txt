@@ -126,6 +126,9 @@ if(SYNET_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+# After tests/: its tests use GoogleTest's gtest_discover_tests, included there.
+add_subdirectory(firmware_bridge)  # CAN protocol, C99 decoder, encoder/transports, controller sim
+
 if(SYNET_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()

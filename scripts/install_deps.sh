@@ -2,12 +2,15 @@
 # Installs the Debian packages SyNeT-RT needs, only those missing.
 #   scripts/install_deps.sh          build + run (compiler, cmake, onnx/protobuf, gtest)
 #   scripts/install_deps.sh --test   also what the full test suite needs (PyTorch for
-#                                    reference outputs, ONNX node-test generator, clang fuzzing)
+#                                    reference outputs, ONNX node-test generator, clang fuzzing,
+#                                    CAN: can-utils, python3-can, qemu + Debian kernel for can-vm)
 set -euo pipefail
 pkgs=(build-essential cmake ninja-build ccache pkg-config libeigen3-dev libopencv-dev libgtest-dev libgmock-dev libbenchmark-dev
       libonnx-dev libprotobuf-dev protobuf-compiler)
 if [[ "${1:-}" == "--test" ]]; then
   pkgs+=(python3-numpy python3-torch python3-torchvision python3-onnx clang libclang-rt-14-dev libopencv-dev)
+  # CAN tests: candump/cansend, python-can, and can-vm's VM (kernel with vcan, qemu, initramfs tools)
+  pkgs+=(can-utils python3-can iproute2 qemu-system-x86 linux-image-amd64 busybox-static cpio kmod xz-utils binutils)
 fi
 missing=()
 for p in "${pkgs[@]}"; do

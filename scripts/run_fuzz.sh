@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Fuzzes the .synet deploy loader: builds with clang (libFuzzer + ASan + UBSan)
+# Fuzzes the .synet deploy loader and the CAN decoder (firmware_bridge/decoder,
+# SYNET_CAN_FUZZ_SECONDS, default 30): builds with clang (libFuzzer + ASan + UBSan)
 # in build-fuzz/, writes a seed corpus with the deploy writer, and runs the
 # fuzzer for a bounded time. Exits non-zero if it finds a crash, a leak, a
 # timeout or an out-of-memory input (the reproducer lands in
@@ -14,7 +15,7 @@ build=$root/build-fuzz
 CC=${CC:-clang} CXX=${CXX:-clang++} cmake -S "$root" -B "$build" -G Ninja \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSYNET_FUZZ=ON \
   -DSYNET_BUILD_TOOLS=OFF -DSYNET_BUILD_TESTS=OFF >/dev/null
-ninja -C "$build" fuzz_deploy_loader make_fuzz_seeds
+ninja -C "$build" fuzz_deploy_loader make_fuzz_seeds fuzz_can_decoder
 
 seeds=$build/fuzz-seeds
 corpus=$build/fuzz-corpus
@@ -35,3 +36,23 @@ if [[ $rc -ne 0 ]]; then
   exit "$rc"
 fi
 echo "run_fuzz.sh: no crashes in ${seconds}s"
+
+# The CAN decoder. Seed: a GO command, three heartbeats and a 2x2 grid in the
+# harness's record format (fuzz_can_decoder.c), so runs start past GO.
+can_seconds=${SYNET_CAN_FUZZ_SECONDS:-30}
+can_seeds=$build/fuzz-can-seeds
+can_corpus=$build/fuzz-can-corpus
+mkdir -p "$can_seeds" "$can_corpus"
+printf '\x00\x18\x08\x00\x00\x00\x00\x00\x00\xff\x00\x01\x19\x08\x00\x00\x01\x00\x00\x00\x00\x00\x32\x19\x08\x00\x01\x01\x00\x00\x00\x00\x00\x32\x19\x08\x00\x02\x01\x00\x00\x00\x00\x00\x01\x1a\x08\x00\x00\x00\x02\x02\x04\x00\x00\x01\x1b\x08\x00\x00\x00\x00\x12\x34\x00\x00\x01' \
+  >"$can_seeds/go_and_grid"
+set +e
+"$build/firmware_bridge/fuzz/fuzz_can_decoder" \
+  -max_total_time="$can_seconds" -rss_limit_mb=1024 -timeout=10 -max_len=4096 \
+  -artifact_prefix="$artifacts/can-" -print_final_stats=1 "$can_corpus" "$can_seeds"
+rc=$?
+set -e
+if [[ $rc -ne 0 ]]; then
+  echo "run_fuzz.sh: CAN decoder fuzzer failed (exit $rc); reproducers in $artifacts" >&2
+  exit "$rc"
+fi
+echo "run_fuzz.sh: CAN decoder: no crashes in ${can_seconds}s"
