@@ -98,7 +98,7 @@ if(SYNET_BUILD_TOOLS)
   add_library(synet_vision STATIC ${SYNET_VISION_SOURCES})
   target_include_directories(synet_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps/vision)
   target_include_directories(synet_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-  target_link_libraries(synet_vision PUBLIC synet_runtime synet_npy synet_grid opencv_core opencv_imgproc
+  target_link_libraries(synet_vision PUBLIC synet_runtime synet_npy synet_grid synet_can_bridge opencv_core opencv_imgproc
                         opencv_imgcodecs opencv_videoio opencv_photo opencv_highgui)
   synet_set_warnings(synet_vision)
 

@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include "can_decision_output.h"
+
 namespace synet::app {
 
 namespace {
@@ -23,9 +25,8 @@ class StdoutOutput final : public DecisionOutput {
 }  // namespace
 
 Expected<std::unique_ptr<DecisionOutput>> open_decision_output(const std::string& spec, const RunConfig& cfg) {
-  (void)cfg;
   if (spec == "stdout") return std::unique_ptr<DecisionOutput>(std::make_unique<StdoutOutput>());
-  return Unsupported("output '" + spec + "': the CAN bridge outputs are not built into this binary yet; use --can stdout");
+  return open_can_output(spec, cfg);
 }
 
 }  // namespace synet::app

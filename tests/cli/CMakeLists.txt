@@ -66,3 +66,11 @@ add_test(NAME cli_synth_eval COMMAND sh -c
      --fpr-plot ${SYNTH_DIR}/f.png && grep -q auroc ${SYNTH_DIR}/m.json && test -s ${SYNTH_DIR}/pr.png && test -s ${SYNTH_DIR}/f.png && \
    $<TARGET_FILE:synet> bench ${BUNDLED}/lort_tiny.onnx --runs 5 --plot ${SYNTH_DIR}/lat.png > /dev/null && test -s ${SYNTH_DIR}/lat.png")
 set_tests_properties(cli_synth_eval PROPERTIES DEPENDS cli_run_frames_stdout LABELS cli)
+
+# synet run -> candump log -> the controller sim (C99 decoder): every frame
+# passes its CRC/counter checks and every grid is reassembled.
+add_test(NAME cli_run_can_log_to_controller COMMAND sh -c
+  "$<TARGET_FILE:synet> run -m ${BUNDLED}/lort_tiny.onnx -s ${RUN_DIR} --can log:${RUN_DIR}/run.log --fps 0 --no-status && \
+   $<TARGET_FILE:synet_controller_sim> --log ${RUN_DIR}/run.log > ${RUN_DIR}/sim.txt; cat ${RUN_DIR}/sim.txt; \
+   grep -q 'rejected={}' ${RUN_DIR}/sim.txt && grep -q 'grids=3 ' ${RUN_DIR}/sim.txt && grep -q 'reasons=obstacle' ${RUN_DIR}/sim.txt")
+set_tests_properties(cli_run_can_log_to_controller PROPERTIES DEPENDS cli_run_frames_stdout LABELS cli)
