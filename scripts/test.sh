@@ -14,6 +14,10 @@ scripts/install_deps.sh --test
 jobs=$(nproc)
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+# CI builds a fresh clone at a new path each time: paths relative to the
+# checkout let ccache reuse objects across clones (and the aarch64 and fuzz
+# builds, which inherit the environment).
+export CCACHE_BASEDIR="$root" CCACHE_NOHASHDIR=true
 
 step() { echo; echo "=== $* ($(date +%T))"; }
 
