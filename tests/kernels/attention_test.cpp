@@ -22,43 +22,16 @@
 
 #include "common/attention.h"
 #include "ref/attention_ref.h"
+#include "kernel_test_util.h"
 #include "thread_pool.h"
 
 namespace synet {
 
-static void PrintTo(IsaLevel isa, std::ostream* os) { *os << isa_name(isa); }
-
 namespace {
 
-bool cpu_runs(IsaLevel isa) {
-  switch (isa) {
-    case IsaLevel::kScalar: return true;
-#if defined(SYNET_HAVE_X86_KERNELS)
-    case IsaLevel::kAvx2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-    case IsaLevel::kAvx512:
-      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-             __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
-#endif
-#if defined(SYNET_HAVE_NEON_KERNELS)
-    case IsaLevel::kNeon: return true;
-#endif
-    default: return false;
-  }
-}
+using namespace test;  // NOLINT(google-build-using-namespace): cpu_runs, randv
 
-std::vector<IsaLevel> runnable_isas() {
-  std::vector<IsaLevel> out;
-  for (IsaLevel i : {IsaLevel::kScalar, IsaLevel::kAvx2, IsaLevel::kAvx512, IsaLevel::kNeon})
-    if (cpu_runs(i)) out.push_back(i);
-  return out;
-}
-
-std::vector<float> randv(size_t n, std::mt19937& rng, float lo = -1.f, float hi = 1.f) {
-  std::uniform_real_distribution<float> d(lo, hi);
-  std::vector<float> v(n);
-  for (float& x : v) x = d(rng);
-  return v;
-}
+std::vector<IsaLevel> runnable_isas() { return test::runnable_isas(true); }
 
 struct Problem {
   AttentionParams p;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "ops/op_def.h"
+#include "platform/cpu_features.h"
 #include "thread_pool.h"
 
 namespace synet {
@@ -22,18 +23,16 @@ static void PrintTo(IsaLevel isa, std::ostream* os) { *os << isa_name(isa); }
 
 namespace test {
 
-// Until platform/cpu_features.cpp links everywhere, ask the compiler runtime.
+// The kernel sets this CPU (and this build) can run: the runtime's own detection.
 inline bool cpu_runs(IsaLevel isa) {
   switch (isa) {
     case IsaLevel::kScalar: return true;
 #if defined(SYNET_HAVE_X86_KERNELS)
-    case IsaLevel::kAvx2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-    case IsaLevel::kAvx512:
-      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-             __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
+    case IsaLevel::kAvx2:
+    case IsaLevel::kAvx512: return isa_supported(isa, cpu_features());
 #endif
 #if defined(SYNET_HAVE_NEON_KERNELS)
-    case IsaLevel::kNeon: return true;
+    case IsaLevel::kNeon: return isa_supported(isa, cpu_features());
 #endif
     default: return false;
   }
