@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "common/sgemm.h"
+#include "bench_main.h"
 #include "fma_peak.h"
 #include "ops/op_def.h"
 #include "thread_pool.h"
@@ -250,17 +251,16 @@ void register_all() {
 }  // namespace
 }  // namespace synet::bench
 
-int main(int argc, char** argv) {
-  using namespace synet::bench;
-  g_peak = measure_fma_peak();
-  std::printf("CPU: %s\n", synet::cpu_features().summary().c_str());
-  std::printf("FMA peak (%s): %.1f GFLOP/s on 1 thread, %.1f GFLOP/s on 2 threads\n", g_peak.isa, g_peak.gflops_1t,
-              g_peak.gflops_2t);
+namespace synet::bench {
+namespace {
+void print_problem() {
   std::printf("one ViT-B attention: %lld heads x %lld tokens x d %lld, %.1f MFLOP\n", static_cast<long long>(kHeads),
               static_cast<long long>(kSeq), static_cast<long long>(kDim), kFlops * 1e-6);
-  benchmark::Initialize(&argc, argv);
-  register_all();
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+}
+}  // namespace
+}  // namespace synet::bench
+
+int main(int argc, char** argv) {
+  return synet::bench::run_benchmarks(argc, argv, &synet::bench::g_peak, synet::bench::register_all,
+                                      synet::bench::print_problem);
 }

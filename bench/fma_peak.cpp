@@ -129,3 +129,4 @@ double peak_gflops(const FmaPeak& p, int threads) {
 }
 
 }  // namespace synet::bench
+

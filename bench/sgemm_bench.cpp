@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/sgemm.h"
+#include "bench_main.h"
 #include "fma_peak.h"
 #include "thread_pool.h"
 
@@ -115,14 +116,5 @@ void register_all() {
 }  // namespace synet::bench
 
 int main(int argc, char** argv) {
-  using namespace synet::bench;
-  g_peak = measure_fma_peak();
-  std::printf("CPU: %s\n", synet::cpu_features().summary().c_str());
-  std::printf("FMA peak (%s): %.1f GFLOP/s on 1 thread, %.1f GFLOP/s on 2 threads\n", g_peak.isa, g_peak.gflops_1t,
-              g_peak.gflops_2t);
-  benchmark::Initialize(&argc, argv);
-  register_all();
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return synet::bench::run_benchmarks(argc, argv, &synet::bench::g_peak, synet::bench::register_all);
 }
