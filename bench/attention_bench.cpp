@@ -21,6 +21,7 @@
 #include "common/sgemm.h"
 #include "bench_main.h"
 #include "fma_peak.h"
+#include "platform/cpu_features.h"
 #include "ops/op_def.h"
 #include "thread_pool.h"
 
@@ -32,16 +33,6 @@ FmaPeak g_peak;
 constexpr int64_t kHeads = 12, kSeq = 197, kDim = 64;
 constexpr double kFlops = 2.0 * 2.0 * kHeads * kSeq * kSeq * kDim;
 
-bool cpu_runs(IsaLevel isa) {
-#if defined(SYNET_HAVE_X86_KERNELS)
-  if (isa == IsaLevel::kAvx2) return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  if (isa == IsaLevel::kAvx512) return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
-#endif
-#if defined(SYNET_HAVE_NEON_KERNELS)
-  if (isa == IsaLevel::kNeon) return true;
-#endif
-  return isa == IsaLevel::kScalar;
-}
 
 std::vector<float> randv(size_t n, uint32_t seed) {
   std::mt19937 rng(seed);
@@ -223,21 +214,12 @@ void BM_UnfusedSgemm(benchmark::State& state, IsaLevel isa) {
   report(state, sec, threads, std::string(qk.uk.name) + " + " + sm.name());
 }
 
-const char* isa_label(IsaLevel isa) {
-  switch (isa) {
-    case IsaLevel::kScalar: return "scalar";
-    case IsaLevel::kAvx2: return "avx2";
-    case IsaLevel::kAvx512: return "avx512";
-    case IsaLevel::kNeon: return "neon";
-  }
-  return "?";
-}
 
 void register_all() {
   const IsaLevel isas[] = {IsaLevel::kAvx512, IsaLevel::kAvx2, IsaLevel::kNeon, IsaLevel::kScalar};
   for (IsaLevel isa : isas) {
-    if (!cpu_runs(isa)) continue;
-    const std::string suffix = std::string("/") + isa_label(isa);
+    if (!isa_supported(isa, cpu_features())) continue;
+    const std::string suffix = std::string("/") + isa_name(isa);
     benchmark::RegisterBenchmark(("attention/fused" + suffix).c_str(), BM_Fused, isa)
         ->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("attention/unfused_ops" + suffix).c_str(), BM_UnfusedOps, isa)

@@ -15,6 +15,7 @@
 
 #include "bench_main.h"
 #include "fma_peak.h"
+#include "platform/cpu_features.h"
 #include "graph.h"
 #include "ops/op_def.h"
 #include "thread_pool.h"
@@ -45,7 +46,6 @@ constexpr Layer kLayers[] = {
     {"resnet_layer4_1x1_512to2048_7x7", 512, 7, 7, 2048, 1, 1, 1, 1},
 };
 
-bool cpu_runs(IsaLevel isa) { return isa_supported(isa, cpu_features()); }
 
 void BM_Conv(benchmark::State& state, Layer l, IsaLevel isa) {
   const int threads = static_cast<int>(state.range(0));
@@ -123,7 +123,7 @@ void BM_Conv(benchmark::State& state, Layer l, IsaLevel isa) {
 void register_all() {
   for (const Layer& l : kLayers)
     for (IsaLevel isa : {IsaLevel::kAvx512, IsaLevel::kAvx2, IsaLevel::kNeon}) {
-      if (!cpu_runs(isa)) continue;
+      if (!isa_supported(isa, cpu_features())) continue;
       const std::string name = std::string("conv/") + l.name + "/" + isa_name(isa);
       benchmark::RegisterBenchmark(name.c_str(), BM_Conv, l, isa)
           ->Arg(1)

@@ -15,6 +15,7 @@
 #include "common/sgemm.h"
 #include "bench_main.h"
 #include "fma_peak.h"
+#include "platform/cpu_features.h"
 #include "thread_pool.h"
 
 namespace synet::bench {
@@ -35,30 +36,10 @@ constexpr Shape3 kShapes[] = {
     {"vit_fc2_197x3072x768", 197, 3072, 768, false},
 };
 
-bool cpu_runs(IsaLevel isa) {
-#if defined(SYNET_HAVE_X86_KERNELS)
-  if (isa == IsaLevel::kAvx2) return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  if (isa == IsaLevel::kAvx512) return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
-#endif
-#if defined(SYNET_HAVE_NEON_KERNELS)
-  if (isa == IsaLevel::kNeon) return true;
-#endif
-  return isa == IsaLevel::kScalar;
-}
 
-// Local names: platform/cpu_features.cpp may not be linked into every build yet.
-const char* isa_label(IsaLevel isa) {
-  switch (isa) {
-    case IsaLevel::kScalar: return "scalar";
-    case IsaLevel::kAvx2: return "avx2";
-    case IsaLevel::kAvx512: return "avx512";
-    case IsaLevel::kNeon: return "neon";
-  }
-  return "?";
-}
 
 void BM_Sgemm(benchmark::State& state, Shape3 s, IsaLevel isa) {
-  if (!cpu_runs(isa)) {
+  if (!isa_supported(isa, cpu_features())) {
     state.SkipWithError("CPU lacks this kernel set");
     return;
   }
@@ -104,8 +85,8 @@ void register_all() {
   const IsaLevel isas[] = {IsaLevel::kAvx512, IsaLevel::kAvx2, IsaLevel::kNeon, IsaLevel::kScalar};
   for (const Shape3& s : kShapes)
     for (IsaLevel isa : isas) {
-      if (!cpu_runs(isa)) continue;
-      const std::string name = std::string("sgemm/") + s.name + "/" + isa_label(isa);
+      if (!isa_supported(isa, cpu_features())) continue;
+      const std::string name = std::string("sgemm/") + s.name + "/" + isa_name(isa);
       auto* b = benchmark::RegisterBenchmark(name.c_str(), BM_Sgemm, s, isa)->Arg(1)->Arg(2)->UseRealTime();
       b->Unit(benchmark::kMillisecond);
       if (isa == IsaLevel::kScalar) b->Iterations(2);  // the portable kernel is slow; keep the run short

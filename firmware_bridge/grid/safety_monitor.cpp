@@ -20,12 +20,12 @@ void SafetyMonitor::on_frame(const FrameReport& r) {
   if (r.internal_error) bits |= kFaultInternal;
   // A frame arrived, so the camera is alive again.
   faults_ = static_cast<uint16_t>(faults_ & ~kFaultCameraStall);
+  // Per-frame faults are this frame's only: the previous frame's clear now.
+  faults_ = 0;
   if (bits != 0) {
-    faults_ = static_cast<uint16_t>(faults_ & kFaultCameraStall);  // per-frame faults are this frame's
     raise(bits);
     return;
   }
-  faults_ = 0;
   if (recovering_ > 0) --recovering_;
 }
 
