@@ -18,7 +18,7 @@ endif()
 # ---- robot-side bridge: encoder, transmit queue, transports, heartbeat ----
 set(SYNET_CAN_BRIDGE_SOURCES
   src/messages.cpp src/tx_queue.cpp src/bridge_tx.cpp src/heartbeat_sender.cpp
-  src/candump_log.cpp src/log_transport.cpp src/clock.cpp src/open_transport.cpp)
+  src/candump_log.cpp src/log_transport.cpp src/clock.cpp src/open_transport.cpp src/message_text.cpp)
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   list(APPEND SYNET_CAN_BRIDGE_SOURCES src/socketcan_transport.cpp src/socket_ops.cpp src/socketcan_receiver.cpp)
 endif()

@@ -3,6 +3,7 @@
 
 #include "cli.h"
 #include "commands.h"
+#include "preprocess_spec.h"
 #include "graph.h"
 #include "model_source.h"
 #include "ops/op_def.h"
@@ -56,6 +57,12 @@ int cmd_inspect(int argc, char** argv) {
     std::printf("input  %-24s %s %s\n", in.name.c_str(), dtype_name(in.dtype), in.shape.to_string().c_str());
   for (const auto& out : (*model)->outputs())
     std::printf("output %-24s %s %s\n", out.name.c_str(), dtype_name(out.dtype), out.shape.to_string().c_str());
+  // Image models: how frames become the input (the deploy file's block, else the defaults).
+  if (auto pre = app::preprocess_from_model(**model); pre.ok())
+    std::printf("preprocess %s (%s)\n", pre->describe().c_str(),
+                (*model)->metadata("preprocess.mean").empty() && (*model)->metadata("preprocess.scale").empty()
+                    ? "defaults"
+                    : "from the model");
 
   std::map<std::string, std::pair<int, uint64_t>> per_op;
   uint64_t total_macs = 0;

@@ -10,12 +10,15 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <thread>
+#include <vector>
 #include <unistd.h>
 
 #include "capture_thread.h"
 #include "cli.h"
 #include "commands.h"
 #include "decision_output_factory.h"
+#include "fault_injection.h"
 #include "frame_source.h"
 #include "model_source.h"
 #include "overlay.h"
@@ -55,6 +58,10 @@ int cmd_run(int argc, char** argv) {
       {"--save-overlay", "", true, false, "write each frame's heat overlay (grid, corridor, STOP) as DIR/frame_NNNNNN.jpg"},
       {"--overlay-every", "", true, false, "with --save-overlay: every Nth frame (default 1)"},
       {"--show", "", false, false, "show the overlay in a window (needs a display)"},
+      {"--inject", "", true, true,
+       "test the safety reactions: camera-stall@FRAME:MS (source blocks before FRAME) or slow@FRAME:MS (loop stalls "
+       "after inferring FRAME)"},
+      {"--frame-log", "", true, false, "append one line per frame (capture and publish wall-clock times, decision) to FILE"},
   };
   ParsedArgs args;
   std::string err;
@@ -79,6 +86,12 @@ int cmd_run(int argc, char** argv) {
     return 1;
   };
 
+  std::vector<app::InjectedFault> faults;
+  for (const std::string& inject : args.all("--inject")) {
+    auto f = app::parse_injected_fault(inject);
+    if (!f.ok()) return fail("--inject", f.status());
+    faults.push_back(*f);
+  }
   auto cfg = app::load_run_config(args.has("--config") ? args.get("--config") : "");
   if (!cfg.ok()) return fail("config", cfg.status());
   auto model = load_model_any(args.get("--model"), {});
@@ -103,6 +116,7 @@ int cmd_run(int argc, char** argv) {
   src_opt.loop = args.has("--loop");
   auto source = app::open_frame_source(args.get("--source"), src_opt);
   if (!source.ok()) return fail("source", source.status());
+  *source = app::inject_camera_stalls(std::move(*source), faults);
   auto output = app::open_decision_output(args.get("--can"), *cfg);
   if (!output.ok()) return fail("output", output.status());
 
@@ -142,6 +156,12 @@ int cmd_run(int argc, char** argv) {
     show = false;
   }
   cv::Mat overlay;
+  // Wall-clock times, so a frame can be matched with what a CAN listener saw.
+  std::FILE* frame_log = nullptr;
+  if (args.has("--frame-log")) {
+    frame_log = std::fopen(args.get("--frame-log").c_str(), "a");
+    if (frame_log == nullptr) return fail("--frame-log", IoError("cannot open '" + args.get("--frame-log") + "' for writing"));
+  }
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -182,6 +202,8 @@ int cmd_run(int argc, char** argv) {
     t = app::SteadyClock::now();
     if (st.ok()) st = (*session)->run();
     timer.record(app::kStageInference, ms_since(t));
+    if (const int slow_ms = app::injected_slowdown_ms(faults, frame.seq); slow_ms > 0)
+      std::this_thread::sleep_for(std::chrono::milliseconds(slow_ms));
     t = app::SteadyClock::now();
     bool finite = false;
     bridge::StopDecision sd;
@@ -216,6 +238,14 @@ int cmd_run(int argc, char** argv) {
     timer.record(app::kStageTotal, ms_since(frame.stamp));
     ++processed;
     stops += d.stop;
+    if (frame_log != nullptr) {
+      const auto now_us = std::chrono::duration_cast<std::chrono::microseconds>(
+                              std::chrono::system_clock::now().time_since_epoch()).count();
+      std::fprintf(frame_log, "frame %llu capture_realtime=%.6f publish_realtime=%.6f stop=%d reason=%s latency_ms=%.2f faults=0x%02x\n",
+                   static_cast<unsigned long long>(frame.seq), frame.wall_us / 1e6, now_us / 1e6, d.stop ? 1 : 0,
+                   bridge::stop_reason_name(d.reason), d.latency_ms, d.fault_bits);
+      std::fflush(frame_log);
+    }
     // Pictures are drawn after the decision went out, so they never delay it.
     if ((!overlay_dir.empty() && processed % static_cast<uint64_t>(overlay_every) == 0) || show) {
       app::OverlayInput oi;
@@ -245,6 +275,7 @@ int cmd_run(int argc, char** argv) {
   }
   capture.stop();
   (*output)->close();
+  if (frame_log != nullptr) std::fclose(frame_log);
   if (status_line) std::fprintf(stderr, "\n");
   std::fprintf(stderr,
                "synet run: %llu frames processed, %llu captured, %llu dropped (newer frame arrived), %llu unreadable, "

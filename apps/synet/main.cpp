@@ -22,6 +22,8 @@ constexpr Command kCommands[] = {
      synet::cli::cmd_eval},
     {"synth", "paste synthetic negatives (obstacle cutouts) into the ground region of images", synet::cli::cmd_synth},
     {"run", "camera/video/folder -> traversability grid and STOP decision -> CAN", synet::cli::cmd_run},
+    {"replay", "print a candump log's commands, heartbeats and grids (decoder-checked); resend it on CAN",
+     synet::cli::cmd_replay},
 };
 
 void print_usage(std::FILE* f) {

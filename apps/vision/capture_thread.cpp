@@ -57,6 +57,8 @@ void CaptureThread::loop() {
     std::swap(slot_.image, work);  // the old slot buffer is reused for the next read
     slot_.seq = ++seq;
     slot_.stamp = SteadyClock::now();
+    slot_.wall_us = std::chrono::duration_cast<std::chrono::microseconds>(
+                        std::chrono::system_clock::now().time_since_epoch()).count();
     slot_taken_ = false;
     captured_.fetch_add(1);
     cv_.notify_all();
@@ -70,6 +72,7 @@ WaitResult CaptureThread::wait_newest(uint64_t after_seq, std::chrono::milliseco
     std::swap(out->image, slot_.image);  // hand the consumer's old buffer back to the slot
     out->seq = slot_.seq;
     out->stamp = slot_.stamp;
+    out->wall_us = slot_.wall_us;
     slot_taken_ = true;
     cv_.notify_all();  // a lossless reader may continue
     return WaitResult::kFrame;

@@ -25,6 +25,8 @@ struct Frame {
   cv::Mat image;
   uint64_t seq = 0;                // 1, 2, ... in capture order
   SteadyClock::time_point stamp;   // when capture returned it
+  int64_t wall_us = 0;             // the same moment on the wall clock (for logs
+                                   // compared with other processes, e.g. a CAN listener)
 };
 
 enum class WaitResult { kFrame, kTimeout, kEnd };

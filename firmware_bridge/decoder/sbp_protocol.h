@@ -75,7 +75,7 @@
 #define SBP_CANFAULT_BUS_OFF 0x10u       /* controller is bus-off (until restarted) */
 #define SBP_CANFAULT_ERROR_PASSIVE 0x20u /* controller is error-passive (until active again) */
 #define SBP_CANFAULT_CONTROLLER 0x40u    /* overflow/warning/protocol error frames since last beat */
-#define SBP_CANFAULT_TX_LOSS 0x80u       /* frames dropped or interface down since last beat */
+#define SBP_CANFAULT_TX_LOSS 0x80u       /* STOP/heartbeat not sent, or interface down (shed grids do not count) */
 #define SBP_CANFAULT_MASK 0xF0u
 
 /* Pipeline faults. Bits 0-6 equal firmware_bridge/grid's SafetyMonitor bits. */

@@ -15,11 +15,13 @@ void TxQueue::push_command(const CanFrame& f, bool is_stop, int64_t now_us) {
   // The new command makes every queued GO obsolete.
   const auto before = commands_.size();
   std::erase_if(commands_, [](const Command& c) { return !c.stop; });
-  if (commands_.size() == opt_.command_capacity) commands_.erase(commands_.begin());  // all STOPs: oldest goes
-  if (commands_.size() != before) {
-    counters_.commands_superseded += before - commands_.size();
+  if (commands_.size() == opt_.command_capacity) {
+    // All STOPs and none written for a whole queue: the bus is not taking
+    // commands, which the controller must hear about. The newest STOP stays.
+    commands_.erase(commands_.begin());
     last_drop_us_ = now_us;
   }
+  counters_.commands_superseded += before - commands_.size();
   commands_.push_back({f, is_stop});
 }
 
@@ -36,7 +38,10 @@ void TxQueue::drop_grid(uint64_t TxCounters::*counter, int64_t now_us) {
   const size_t left = grid_.size() - grid_next_;
   if (left == 0) return;
   counters_.*counter += left;
-  last_drop_us_ = now_us;
+  // A newer or too old grid replacing the rest of one is the designed way to
+  // shed load (the controller drops the incomplete grid), not a loss of
+  // anything safety-relevant; only a link loss counts as one.
+  if (counter == &TxCounters::grid_frames_link_down) last_drop_us_ = now_us;
   grid_.clear();
   grid_next_ = 0;
 }

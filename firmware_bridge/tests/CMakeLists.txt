@@ -29,7 +29,13 @@ set_tests_properties(can.log_roundtrip_dbc PROPERTIES LABELS can TIMEOUT 300)
 
 # Real SocketCAN (vcan) in can-vm: sender + candump + controller sim, kill,
 # malformed frames, error frames, link down/up, ENOBUFS. One VM boot.
+# With the synet program (built when OpenCV is there), also the real pipeline:
+# obstacle frame -> STOP within a frame period, synet run killed -> STOP, replay.
+set(SYNET_VCAN_PROGRAM "")
+if(TARGET synet)
+  set(SYNET_VCAN_PROGRAM $<TARGET_FILE:synet>)
+endif()
 add_test(NAME can.vcan_integration
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vcan/run_vcan_tests.sh $<TARGET_FILE_DIR:synet_bridge_demo>
-          ${CMAKE_CURRENT_BINARY_DIR}/vcan)
+          ${CMAKE_CURRENT_BINARY_DIR}/vcan ${SYNET_VCAN_PROGRAM})
 set_tests_properties(can.vcan_integration PROPERTIES LABELS can TIMEOUT 600 RUN_SERIAL TRUE)

@@ -111,11 +111,15 @@ TEST(BridgeTx, CanFaultsReachTheHeartbeat) {
   EXPECT_EQ(sent.can_faults, SBP_CANFAULT_BUS_OFF);
   ASSERT_TRUE(rig.tx->flush(2s));
   EXPECT_EQ(rig.fake->frames().back().data[SBP_HB_OFF_STATE] & SBP_CANFAULT_MASK, SBP_CANFAULT_BUS_OFF);
-  // A superseded grid is a TX loss.
+  // A superseded grid is load shedding, not a TX loss; a heartbeat that
+  // never went out is one.
   rig.fake->faults = 0;
   rig.fake->blocked = true;
   ASSERT_TRUE(rig.tx->send_grid({4, 4, GridKind::kImage, 1, cells(16)}).ok());
   ASSERT_TRUE(rig.tx->send_grid({4, 4, GridKind::kImage, 2, cells(16)}).ok());
+  EXPECT_FALSE(rig.tx->can_faults() & SBP_CANFAULT_TX_LOSS);
+  rig.tx->send_heartbeat(h);
+  rig.tx->send_heartbeat(h);
   EXPECT_TRUE(rig.tx->can_faults() & SBP_CANFAULT_TX_LOSS);
   rig.fake->blocked = false;
   EXPECT_TRUE(rig.tx->flush(2s));

@@ -13,6 +13,7 @@
 #include "sbd_decoder.h"
 #include "sim_options.h"
 #include "synet_bridge/candump_log.h"
+#include "synet_bridge/message_text.h"
 #include "synet_bridge/socketcan_receiver.h"
 #include "synet_bridge/transport.h"
 
@@ -21,33 +22,6 @@ namespace {
 
 volatile sig_atomic_t g_interrupted = 0;
 void on_signal(int) { g_interrupted = 1; }
-
-std::string why_text(uint16_t why) {
-  std::string s;
-  for (unsigned b = 0; b < SBD_WHY_COUNT; ++b) {
-    const auto bit = static_cast<uint16_t>(1u << b);
-    if (!(why & bit)) continue;
-    if (!s.empty()) s += ',';
-    s += sbd_why_name(bit);
-  }
-  return s;
-}
-
-std::string stop_reasons_text(uint8_t r) {
-  static const char* const kNames[] = {"obstacle", "no-view", "holding", "safety", "startup", "shutdown", "operator"};
-  std::string s;
-  for (unsigned b = 0; b < 7; ++b)
-    if (r & (1u << b)) {
-      if (!s.empty()) s += ',';
-      s += kNames[b];
-    }
-  return s.empty() ? "-" : s;
-}
-
-const char* state_name(uint8_t s) {
-  static const char* const kNames[] = {"BOOT", "OK", "STALLED", "FAULT", "SHUTDOWN"};
-  return s <= SBP_STATE_MAX ? kNames[s] : "?";
-}
 
 class Sim {
  public:
@@ -213,7 +187,7 @@ class Sim {
     have_hb_key_ = true;
     hb_key_ = key;
     std::printf("[%10.3f ms] HEARTBEAT state=%s faults=0x%02X can_faults=0x%02X frame=%u latency=%ums misses=%u model=%u\n",
-                t_us / 1000.0, state_name(h->state), h->faults, h->can_faults, h->frame, h->latency_ms,
+                t_us / 1000.0, state_text(h->state), h->faults, h->can_faults, h->frame, h->latency_ms,
                 h->deadline_misses, h->model_id);
   }
 

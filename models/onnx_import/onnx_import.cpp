@@ -61,6 +61,11 @@ Expected<Graph> import_model(std::span<const std::byte> bytes, const ImportOptio
   g.metadata.emplace_back("source", source);
   g.metadata.emplace_back("inputs", join_names(g, g.inputs));
   g.metadata.emplace_back("outputs", join_names(g, g.outputs));
+  // The exporter's preprocessing block (metadata_props "preprocess.*") travels
+  // into the deploy file, so inference and calibration prepare images the
+  // way the model was trained; apps/common/preprocess_spec checks the values.
+  for (const auto& prop : model->metadata_props())
+    if (prop.key().rfind("preprocess.", 0) == 0) g.metadata.emplace_back(prop.key(), prop.value());
   return std::move(built.graph);
 }
 

@@ -5,7 +5,7 @@ target_link_libraries(npy_compare PRIVATE synet_npy)
 set(BUNDLED ${PROJECT_SOURCE_DIR}/models/bundled)
 set(EXPECT_FAIL ${CMAKE_CURRENT_SOURCE_DIR}/expect_failure.sh)
 add_test(NAME cli_help COMMAND synet --help)
-add_test(NAME cli_help_each COMMAND sh -c "for c in convert inspect infer bench run eval synth; do $<TARGET_FILE:synet> $c --help >/dev/null || exit 1; done")
+add_test(NAME cli_help_each COMMAND sh -c "for c in convert inspect infer bench run eval synth replay; do $<TARGET_FILE:synet> $c --help >/dev/null || exit 1; done")
 
 add_test(NAME cli_convert_bundled COMMAND synet convert ${BUNDLED}/lort_tiny.onnx -o ${CMAKE_BINARY_DIR}/lort_tiny.synet)
 set_tests_properties(cli_convert_bundled PROPERTIES FIXTURES_SETUP bundled_synet)
@@ -74,3 +74,62 @@ add_test(NAME cli_run_can_log_to_controller COMMAND sh -c
    $<TARGET_FILE:synet_controller_sim> --log ${RUN_DIR}/run.log > ${RUN_DIR}/sim.txt; cat ${RUN_DIR}/sim.txt; \
    grep -q 'rejected={}' ${RUN_DIR}/sim.txt && grep -q 'grids=3 ' ${RUN_DIR}/sim.txt && grep -q 'reasons=obstacle' ${RUN_DIR}/sim.txt")
 set_tests_properties(cli_run_can_log_to_controller PROPERTIES DEPENDS cli_run_frames_stdout LABELS cli)
+
+# An obstacle enters the corridor (make_run_fixture.py: a colour model with a
+# known answer, frames, robot.yaml): synet run -> candump log; the first
+# obstacle STOP must carry the frame that first shows the box (21), the
+# controller sim (C99 decoder) must accept every frame, and `synet replay`
+# must read the log back with the same STOP.
+set(SYNET_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with torch, torchvision and onnx (for exports)")
+set(OBST_DIR ${CMAKE_CURRENT_BINARY_DIR}/obstacle_run)
+add_test(NAME cli_run_obstacle_fixture COMMAND sh -c
+  "rm -rf ${OBST_DIR} && ${SYNET_PYTHON} ${PROJECT_SOURCE_DIR}/firmware_bridge/tests/make_run_fixture.py ${OBST_DIR}")
+set_tests_properties(cli_run_obstacle_fixture PROPERTIES FIXTURES_SETUP obstacle_run LABELS cli)
+add_test(NAME cli_run_obstacle_stop_log COMMAND sh -c
+  "cd ${OBST_DIR} && $<TARGET_FILE:synet> run -m color_features.onnx -s frames -c robot.yaml --can log:run.log --fps 50 --no-status \
+     --frame-log frames.log && \
+   grep -q '^frame 21 .* stop=1 reason=obstacle' frames.log && grep -q '^frame 20 .* stop=0' frames.log && \
+   $<TARGET_FILE:synet> replay run.log > replay.txt && cat replay.txt && \
+   grep -m1 'COMMAND STOP reasons=obstacle' replay.txt | grep -q 'source_frame=21 ' && \
+   grep -q 'COMMAND GO' replay.txt && grep -q 'HEARTBEAT state=OK' replay.txt && grep -q 'rejected {}' replay.txt && \
+   $<TARGET_FILE:synet_controller_sim> --log run.log --no-grids > sim.txt && cat sim.txt && \
+   grep -q 'rejected={}' sim.txt && grep -q 'STOP why=command-stop .*reasons=obstacle source_frame=21 ' sim.txt")
+set_tests_properties(cli_run_obstacle_stop_log PROPERTIES FIXTURES_REQUIRED obstacle_run LABELS cli)
+# The same log decoded independently: python-can reads it, the DBC is parsed in Python.
+add_test(NAME can.run_obstacle_log_dbc COMMAND sh -c
+  "${SYNET_PYTHON} ${PROJECT_SOURCE_DIR}/firmware_bridge/tests/check_dbc_log.py ${PROJECT_SOURCE_DIR}/firmware_bridge/synet_bridge.dbc \
+     ${OBST_DIR}/run.log --min-grids 20 --layout classic --expect-stop-from 21")
+set_tests_properties(can.run_obstacle_log_dbc PROPERTIES FIXTURES_REQUIRED obstacle_run DEPENDS cli_run_obstacle_stop_log LABELS can)
+# Refusals: a log that is not candump, a missing one.
+add_test(NAME cli_replay_bad_log COMMAND sh -c
+  "echo 'not a candump line' > ${CMAKE_CURRENT_BINARY_DIR}/bad.log && \
+   sh ${EXPECT_FAIL} 'bad.log:1: candump line' $<TARGET_FILE:synet> replay ${CMAKE_CURRENT_BINARY_DIR}/bad.log && \
+   sh ${EXPECT_FAIL} 'cannot open' $<TARGET_FILE:synet> replay /nonexistent.log")
+set_tests_properties(cli_replay_bad_log PROPERTIES LABELS cli)
+
+# Fault injection on the real pipeline: the camera stalls 500 ms before frame
+# 10 (camera timeout 200 ms) and frame 20 takes 150 ms (budget 60 ms). Each
+# must give STOP (no view; deadline miss) and GO again only after
+# healthy_frames (3) good frames.
+set(FAULT_DIR ${CMAKE_CURRENT_BINARY_DIR}/fault_run)
+add_test(NAME cli_run_injected_faults_stop COMMAND sh -c
+  "rm -rf ${FAULT_DIR} && ${SYNET_PYTHON} ${PROJECT_SOURCE_DIR}/firmware_bridge/tests/make_run_fixture.py ${FAULT_DIR} \
+     --frames 30 --obstacle-from 1000 --budget-ms 60 --camera-timeout-ms 200 && cd ${FAULT_DIR} && \
+   $<TARGET_FILE:synet> run -m color_features.onnx -s frames -c robot.yaml --can stdout --fps 0 --no-status \
+     --inject camera-stall@10:500 --inject slow@20:150 > out.txt 2> err.txt; cat out.txt err.txt; \
+   grep -q 'no frame for 200 ms (camera stalled): STOP' err.txt && \
+   grep -q '^frame 9 STOP reason=no-view' out.txt && grep -q '^frame 10 STOP reason=holding' out.txt && \
+   grep -q '^frame 12 GO' out.txt && grep -q '^frame 19 GO' out.txt && \
+   grep -q '^frame 20 STOP .* misses=1 ' out.txt && grep -q '^frame 23 STOP' out.txt && grep -q '^frame 24 GO' out.txt && \
+   grep -q '2 deadline misses' err.txt")
+set_tests_properties(cli_run_injected_faults_stop PROPERTIES LABELS cli)
+add_test(NAME cli_run_bad_inject COMMAND sh ${EXPECT_FAIL} "expected KIND@FRAME:MS"
+  $<TARGET_FILE:synet> run -m ${OBST_DIR}/color_features.onnx -s ${OBST_DIR}/frames --can stdout --inject slow@x)
+set_tests_properties(cli_run_bad_inject PROPERTIES FIXTURES_REQUIRED obstacle_run LABELS cli)
+# The preprocessing block: from the ONNX metadata_props, overridden by convert --preprocess, shown by inspect.
+add_test(NAME cli_convert_preprocess_block COMMAND sh -c
+  "cd ${OBST_DIR} && $<TARGET_FILE:synet> inspect color_features.onnx | grep -q 'preprocess 64x48 stretch, RGB, x0.00392157, mean 0,0,0, std 1,1,1 (from the model)' && \
+   $<TARGET_FILE:synet> convert color_features.onnx -o pre.synet --preprocess mean=0.5,0.25,0.125 --preprocess channels=BGR && \
+   $<TARGET_FILE:synet> inspect pre.synet | grep -q 'preprocess 64x48 stretch, BGR, x0.00392157, mean 0.5,0.25,0.125, std 1,1,1' && \
+   sh ${EXPECT_FAIL} 'expected three numbers' $<TARGET_FILE:synet> convert color_features.onnx -o bad.synet --preprocess mean=1,2")
+set_tests_properties(cli_convert_preprocess_block PROPERTIES FIXTURES_REQUIRED obstacle_run LABELS cli)

@@ -65,7 +65,10 @@ class TxQueue {
   size_t pending() const { return commands_.size() + (heartbeat_pending_ ? 1 : 0) + (grid_.size() - grid_next_); }
   size_t pending_commands() const { return commands_.size(); }
   const TxCounters& counters() const { return counters_; }
-  // Time of the last drop (any kind), for the TX-loss fault bit; INT64_MIN / 4 (far past) if none.
+  // Time of the last safety-relevant drop, for the TX-loss fault bit: a STOP
+  // pushed out of a full queue, a heartbeat never sent, an unsendable frame, a
+  // grid cut by a link loss. Superseded GOs and shed grids do not count.
+  // INT64_MIN / 4 (far past) if none.
   int64_t last_drop_us() const { return last_drop_us_; }
 
  private:

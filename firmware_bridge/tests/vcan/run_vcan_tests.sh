@@ -3,7 +3,9 @@
 # Debian's kernel, its can/vcan modules and the host's /usr; needed where the
 # host kernel has no CAN, as on CI), or directly when SYNET_CAN_DIRECT=1 and
 # this host has vcan0 and vcan1 up (as root).
-#   run_vcan_tests.sh BIN_DIR WORK_DIR
+#   run_vcan_tests.sh BIN_DIR WORK_DIR [SYNET]
+# With SYNET (the synet program), the end-to-end pipeline checks run too; their
+# fixtures are made here with make_run_fixture.py (needs /usr/bin/python3 with onnx).
 # Env: SYNET_CAN_VM (path of can-vm; default ../shared/tools/can-vm/can-vm
 # next to the repository), SYNET_CAN_VM_TIMEOUT (seconds, default 300).
 # Fails with a message (never hangs) when the VM or its packages are missing.
@@ -14,9 +16,20 @@ src=$(cd "$(dirname "$0")/../.." && pwd)   # firmware_bridge/
 repo=$(cd "$src/.." && pwd)
 checks=$src/tests/vcan/vcan_checks.sh
 mkdir -p "$work"
+synet=""
+fixtures=$work/run_fixtures
+if [[ -n ${3:-} ]]; then
+  synet=$(readlink -f "$3")
+  rm -rf "$fixtures"
+  py=${SYNET_PYTHON:-/usr/bin/python3}
+  "$py" "$src/tests/make_run_fixture.py" "$fixtures/obstacle" --frames 40 --obstacle-from 21 >"$work/fixture.out" &&
+    "$py" "$src/tests/make_run_fixture.py" "$fixtures/clear" --frames 20 --obstacle-from 1000 >/dev/null ||
+    { echo "run_vcan_tests: make_run_fixture.py failed (python3-onnx missing?)" >&2; exit 1; }
+  sed -n 's/^first_obstacle_seq=//p' "$work/fixture.out" >"$fixtures/obstacle/first_obstacle_seq"
+fi
 
 if [[ ${SYNET_CAN_DIRECT:-0} == 1 ]]; then
-  exec sh "$checks" "$bin" "$src" "$work/checks"
+  exec sh "$checks" "$bin" "$src" "$work/checks" "$synet" "$fixtures"
 fi
 
 # The workspace's can-vm lives beside the checkout (../shared); a clean clone
@@ -51,9 +64,12 @@ ro=()
 case $bin/ in "$repo"/*) ;; *) share=$(dirname "$work"); ro=(--ro-share "$repo");; esac
 case $work/ in "$share"/*) ;; *) echo "run_vcan_tests: $work is not under $share" >&2; exit 1;; esac
 case $bin/ in "$share"/*|"$repo"/*) ;; *) ro+=(--ro-share "$bin");; esac
+if [[ -n $synet ]]; then
+  case $synet in "$share"/*|"$repo"/*) ;; *) ro+=(--ro-share "$(dirname "$synet")");; esac
+fi
 echo "run_vcan_tests: booting can-vm ($vm), share $share"
 set +e
-"$vm" --timeout "${SYNET_CAN_VM_TIMEOUT:-300}" --share "$share" "${ro[@]}" -- sh "$checks" "$bin" "$src" "$work/checks"
+"$vm" --timeout "${SYNET_CAN_VM_TIMEOUT:-300}" --share "$share" "${ro[@]}" -- sh "$checks" "$bin" "$src" "$work/checks" "$synet" "$fixtures"
 rc=$?
 set -e
 case $rc in

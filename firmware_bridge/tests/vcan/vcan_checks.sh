@@ -7,8 +7,11 @@
 #     BIN_DIR: holds synet-bridge-demo and synet-controller-sim
 #     SRC_DIR: firmware_bridge/ (the DBC, tests/check_dbc_log.py)
 #     WORK_DIR: logs and outputs (emptied first)
+#   optional, for the end-to-end checks with the real pipeline:
+#     SYNET: the synet program; FIXTURES: holds obstacle/ and clear/ made by
+#     make_run_fixture.py (a model with a known answer, frames, robot.yaml)
 set -u
-BIN=$1 SRC=$2 W=$3
+BIN=$1 SRC=$2 W=$3 SYNET=${4:-} FIXTURES=${5:-}
 DEMO=$BIN/synet-bridge-demo
 SIM=$BIN/synet-controller-sim
 DBC=$SRC/synet_bridge.dbc
@@ -291,6 +294,91 @@ else
   fail $name "tc qdisc tbf not available: $(cat "$W/tc.err")"
 fi
 cleanup
+
+# 9-11. The real pipeline: `synet run` (camera frames from a folder at 10 Hz ->
+# model -> grid -> corridor STOP) on the paced classic bus.
+if [ -n "$SYNET" ]; then
+  OBST=$FIXTURES/obstacle CLEAR=$FIXTURES/clear
+  K=$(cat "$OBST/first_obstacle_seq" 2>/dev/null)
+  # 9. The frame that first shows the obstacle in the corridor -> STOP at the
+  #    controller within one frame period (100 ms) of that frame's capture;
+  #    candump's log of the run decodes with the DBC (python-can).
+  name=synet-run-obstacle-stop-within-one-frame
+  if [ ! -x "$SYNET" ] || [ -z "$K" ]; then
+    fail $name "missing $SYNET or the fixtures in $FIXTURES"
+  else
+    tc qdisc add dev vcan1 root tbf rate 474kbit burst 256 limit 512 || fail $name "tc qdisc tbf"
+    candump_start vcan1 "$L/synet_run.log" || fail $name "candump did not start"
+    sim_start "$W/sim10.out" --can vcan1 $SLACK --expect-go --expect-stop-within 100 --duration-ms 30000 --no-grids ||
+      fail $name "sim did not start"
+    timeout 60 "$SYNET" run -m "$OBST/color_features.onnx" -s "$OBST/frames" -c "$OBST/robot.yaml" --can vcan1 --fps 10 \
+      --no-status --frame-log "$W/run_frames.log" >"$W/run10.out" 2>&1
+    run_rc=$?
+    wait_exit "$SIMPID" 10; sim_rc=$?
+    candump_stop
+    tc qdisc del dev vcan1 root
+    sent=$(sed -n "s/^frame $K capture_realtime=\([0-9.]*\) .*/\1/p" "$W/run_frames.log")
+    stop_line=$(grep -m1 'STOP why=command-stop' "$W/sim10.out")
+    got=$(echo "$stop_line" | sed -n 's/.*rx_realtime=\([0-9.]*\).*/\1/p')
+    if [ $run_rc -ne 0 ] || [ $sim_rc -ne 0 ]; then
+      fail $name "synet run rc $run_rc, sim rc $sim_rc"; cat "$W/sim10.out" "$W/run10.out"
+    elif ! echo "$stop_line" | grep -q "reasons=obstacle source_frame=$K "; then
+      fail $name "the first STOP after GO is not the obstacle STOP of frame $K: '$stop_line'"; cat "$W/sim10.out" "$W/run_frames.log"
+    elif [ -z "$sent" ] || [ -z "$got" ]; then
+      fail $name "no capture time of frame $K ('$sent') or STOP receive time ('$got')"; cat "$W/sim10.out"
+    elif ! awk -v s="$sent" -v g="$got" -v k="$K" 'BEGIN { d = g - s; printf "vcan: synet run: frame %d captured -> STOP received by the controller: %.3f ms (frame period 100 ms)\n", k, d * 1000; exit !(d >= 0 && d < 0.100) }'; then
+      fail $name "STOP not within one frame period of the frame"; cat "$W/run_frames.log"
+    elif ! $CHECK "$DBC" "$W/synet_run.log" --min-grids 20 --layout classic --expect-stop-from "$K" >"$W/dbc10.out" 2>&1; then
+      fail $name "DBC check of candump's log"; cat "$W/dbc10.out"
+    else
+      echo "$stop_line"; cat "$W/dbc10.out"; pass $name
+    fi
+    cleanup
+  fi
+
+  # 10. synet run killed (SIGKILL) while GO -> the controller stops within the
+  #     heartbeat timeout (300 ms + one 50 ms heartbeat period + TCG slack).
+  name=synet-run-killed-stop-within-heartbeat-timeout
+  sim_start "$W/sim11.out" --can vcan0 --heartbeat-timeout-ms 300 --command-timeout-ms 2000 --expect-go \
+    --expect-stop-within 400 --duration-ms 30000 --no-grids || fail $name "sim did not start"
+  bg "$SYNET" run -m "$CLEAR/color_features.onnx" -s "$CLEAR/frames" -c "$CLEAR/robot.yaml" --can vcan0 --fps 10 --loop --no-status
+  run=$LAST
+  if ! wait_for "$W/sim11.out" '\] GO$' 20; then
+    fail $name "the sim never reached GO"; cat "$W/sim11.out"
+  else
+    sleep 0.5
+    killed=$(python3 -c 'import os, sys, time; t = time.time(); os.kill(int(sys.argv[1]), 9); print("%.6f" % t)' $run)
+    wait_exit "$SIMPID" 5; sim_rc=$?
+    at=$(sed -n 's/.*STOP why=heartbeat-timeout .*at_realtime=\([0-9.]*\).*/\1/p' "$W/sim11.out" | head -1)
+    if [ $sim_rc -ne 0 ] || [ -z "$at" ]; then
+      fail $name "sim rc $sim_rc"; cat "$W/sim11.out"
+    elif ! awk -v k="$killed" -v a="$at" 'BEGIN { d = a - k; printf "vcan: synet run killed -> STOP: %.1f ms (heartbeat timeout 300 ms + period 50 ms)\n", d * 1000; exit !(d > 0 && d <= 0.450) }'; then
+      fail $name "STOP came too late after the kill"; cat "$W/sim11.out"
+    else
+      grep -h 'STOP why=heartbeat-timeout' "$W/sim11.out"; pass $name
+    fi
+  fi
+  cleanup
+
+  # 11. `synet replay --can`: the recorded run put back on a bus reaches the
+  #     controller with the same obstacle STOP.
+  name=synet-replay-on-the-bus
+  sim_start "$W/sim12.out" --can vcan0 $SLACK --expect-go --expect-stop-within 100 --duration-ms 30000 --no-grids ||
+    fail $name "sim did not start"
+  timeout 60 "$SYNET" replay "$W/synet_run.log" --can vcan0 --quiet >"$W/replay12.out" 2>&1
+  replay_rc=$?
+  wait_exit "$SIMPID" 10; sim_rc=$?
+  if [ $replay_rc -ne 0 ] || [ $sim_rc -ne 0 ]; then
+    fail $name "replay rc $replay_rc, sim rc $sim_rc"; cat "$W/replay12.out" "$W/sim12.out"
+  elif ! grep -q "STOP why=command-stop .*reasons=obstacle source_frame=$K " "$W/sim12.out"; then
+    fail $name "no obstacle STOP for frame $K"; cat "$W/sim12.out"
+  else
+    cat "$W/replay12.out"; grep -h 'STOP why=command-stop' "$W/sim12.out"; pass $name
+  fi
+  cleanup
+else
+  say "synet run checks not requested (no synet program given)"
+fi
 
 say "$failures check(s) failed"
 exit $failures
