@@ -77,6 +77,9 @@ add_library(synet_eval STATIC apps/eval/traversability_metrics.cpp)
 target_include_directories(synet_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps/eval)
 synet_set_warnings(synet_eval)
 
+# ---- INT8 calibration: activation ranges and quantization metrics (offline; no dependencies) ----
+add_subdirectory(calibration)
+
 # ---- firmware bridge: traversability grids and the STOP decision (Eigen) ----
 add_subdirectory(firmware_bridge/grid)
 

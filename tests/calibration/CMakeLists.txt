@@ -1,0 +1,4 @@
+add_executable(synet_calibration_tests range_estimator_test.cpp)
+target_link_libraries(synet_calibration_tests PRIVATE synet_calibration GTest::gtest_main)
+synet_set_warnings(synet_calibration_tests)
+gtest_discover_tests(synet_calibration_tests TEST_PREFIX "calib." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
