@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Fuzzes the .synet deploy loader and the CAN decoder (firmware_bridge/decoder,
-# SYNET_CAN_FUZZ_SECONDS, default 30): builds with clang (libFuzzer + ASan + UBSan)
+# Fuzzes the .synet deploy loader, the CAN decoder (firmware_bridge/decoder) and
+# the candump-log line parser (the last two for SYNET_CAN_FUZZ_SECONDS each,
+# default 30): builds with clang (libFuzzer + ASan + UBSan)
 # in build-fuzz/, writes a seed corpus with the deploy writer, and runs the
 # fuzzer for a bounded time. Exits non-zero if it finds a crash, a leak, a
 # timeout or an out-of-memory input (the reproducer lands in
@@ -15,7 +16,7 @@ build=$root/build-fuzz
 CC=${CC:-clang} CXX=${CXX:-clang++} cmake -S "$root" -B "$build" -G Ninja \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSYNET_FUZZ=ON \
   -DSYNET_BUILD_TOOLS=OFF -DSYNET_BUILD_TESTS=OFF >/dev/null
-ninja -C "$build" fuzz_deploy_loader make_fuzz_seeds fuzz_can_decoder
+ninja -C "$build" fuzz_deploy_loader make_fuzz_seeds fuzz_can_decoder fuzz_candump_line
 
 seeds=$build/fuzz-seeds
 corpus=$build/fuzz-corpus
@@ -56,3 +57,25 @@ if [[ $rc -ne 0 ]]; then
   exit "$rc"
 fi
 echo "run_fuzz.sh: CAN decoder: no crashes in ${can_seconds}s"
+
+# The candump-log line parser (synet replay, controller sim --log). Seeds:
+# one line of each kind the format has.
+log_seeds=$build/fuzz-candump-seeds
+log_corpus=$build/fuzz-candump-corpus
+mkdir -p "$log_seeds" "$log_corpus"
+printf '(1700000000.123456) vcan0 123#DEADBEEF' >"$log_seeds/classic"
+printf '(1700000000.123456) can0 1F334455#0011' >"$log_seeds/extended"
+printf '(1700000000.123456) vcan0 123##1DEADBEEF' >"$log_seeds/fd"
+printf '(1700000000.123456) vcan0 123#R' >"$log_seeds/remote"
+printf '(1700000000.123456) vcan0 20000080#0000000000000000' >"$log_seeds/error"
+set +e
+"$build/firmware_bridge/fuzz/fuzz_candump_line" \
+  -max_total_time="$can_seconds" -rss_limit_mb=1024 -timeout=10 -max_len=512 \
+  -artifact_prefix="$artifacts/candump-" -print_final_stats=1 "$log_corpus" "$log_seeds"
+rc=$?
+set -e
+if [[ $rc -ne 0 ]]; then
+  echo "run_fuzz.sh: candump line fuzzer failed (exit $rc); reproducers in $artifacts" >&2
+  exit "$rc"
+fi
+echo "run_fuzz.sh: candump line parser: no crashes in ${can_seconds}s"

@@ -11,3 +11,10 @@ target_include_directories(fuzz_can_decoder PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/
 set_target_properties(fuzz_can_decoder PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON LINKER_LANGUAGE C)
 target_compile_options(fuzz_can_decoder PRIVATE -fsanitize=fuzzer ${SYNET_CAN_FUZZ_SANITIZERS} -Wall -Wextra)
 target_link_options(fuzz_can_decoder PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# The candump-log line parser (C++; Status from the runtime).
+add_executable(fuzz_candump_line fuzz_candump_line.cpp ../src/candump_log.cpp)
+target_include_directories(fuzz_candump_line PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../include)
+target_compile_options(fuzz_candump_line PRIVATE -fsanitize=fuzzer ${SYNET_CAN_FUZZ_SANITIZERS})
+target_link_options(fuzz_candump_line PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(fuzz_candump_line PRIVATE synet_runtime)
