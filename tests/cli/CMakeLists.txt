@@ -68,11 +68,12 @@ add_test(NAME cli_synth_eval COMMAND sh -c
 set_tests_properties(cli_synth_eval PROPERTIES DEPENDS cli_run_frames_stdout LABELS cli)
 
 # synet run -> candump log -> the controller sim (C99 decoder): every frame
-# passes its CRC/counter checks and every grid is reassembled.
+# passes its CRC/counter checks and grids are reassembled (at --fps 0 a grid
+# may be shed when the next one comes before it went out, by design).
 add_test(NAME cli_run_can_log_to_controller COMMAND sh -c
   "$<TARGET_FILE:synet> run -m ${BUNDLED}/lort_tiny.onnx -s ${RUN_DIR} --can log:${RUN_DIR}/run.log --fps 0 --no-status && \
    $<TARGET_FILE:synet_controller_sim> --log ${RUN_DIR}/run.log > ${RUN_DIR}/sim.txt; cat ${RUN_DIR}/sim.txt; \
-   grep -q 'rejected={}' ${RUN_DIR}/sim.txt && grep -q 'grids=3 ' ${RUN_DIR}/sim.txt && grep -q 'reasons=obstacle' ${RUN_DIR}/sim.txt")
+   grep -q 'rejected={}' ${RUN_DIR}/sim.txt && grep -Eq 'grids=[1-3] ' ${RUN_DIR}/sim.txt && grep -q 'reasons=obstacle' ${RUN_DIR}/sim.txt")
 set_tests_properties(cli_run_can_log_to_controller PROPERTIES DEPENDS cli_run_frames_stdout LABELS cli)
 
 # An obstacle enters the corridor (make_run_fixture.py: a colour model with a
@@ -133,3 +134,15 @@ add_test(NAME cli_convert_preprocess_block COMMAND sh -c
    $<TARGET_FILE:synet> inspect pre.synet | grep -q 'preprocess 64x48 stretch, BGR, x0.00392157, mean 0.5,0.25,0.125, std 1,1,1' && \
    sh ${EXPECT_FAIL} 'expected three numbers' $<TARGET_FILE:synet> convert color_features.onnx -o bad.synet --preprocess mean=1,2")
 set_tests_properties(cli_convert_preprocess_block PROPERTIES FIXTURES_REQUIRED obstacle_run LABELS cli)
+
+# The bundled demo model (models/train/): our runtime against PyTorch's score on one bundled
+# input (cosine >= 0.99999), and on the bundled sample `synet eval` must print the metric set
+# with the model clearly better than chance, and `synet run` must go GO -> STOP as the
+# walkers enter the corridor (tests/cli/demo_model_test.sh states the bars).
+set(DEMO_DIR ${CMAKE_CURRENT_BINARY_DIR}/demo_model)
+add_test(NAME cli_demo_model_reference COMMAND sh -c
+  "$<TARGET_FILE:synet> infer ${BUNDLED}/synet_demo.onnx --input image=${BUNDLED}/synet_demo_input.npy --output ${DEMO_DIR}/infer --threads 2 && \
+   $<TARGET_FILE:npy_compare> ${DEMO_DIR}/infer/score.npy ${BUNDLED}/synet_demo_output.npy 0.99999")
+add_test(NAME cli_demo_model_sample COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/demo_model_test.sh $<TARGET_FILE:synet>
+  ${BUNDLED}/synet_demo.onnx ${BUNDLED}/sample ${DEMO_DIR}/sample 0.85 0.97)
+set_tests_properties(cli_demo_model_reference cli_demo_model_sample PROPERTIES LABELS "cli;model")
