@@ -51,6 +51,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   # which x86-64's baseline (no FMA) never contracts: keep a*b+c unfused there.
   set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/kernels/avx2/vecops_avx2.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/kernels/avx512/vecops_avx512.cpp APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=off)
+  # AVX-VNNI (VEX vpdpbusd) only in the INT8 kernel that is called when the CPU has it.
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/kernels/avx2/qgemm_avx_vnni.cpp APPEND PROPERTY COMPILE_OPTIONS -mavxvnni)
   target_compile_definitions(synet_runtime PUBLIC SYNET_HAVE_X86_KERNELS=1)
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
   file(GLOB SYNET_NEON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/neon/*.cpp)
@@ -59,6 +61,11 @@ elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
   target_sources(synet_runtime PRIVATE ${SYNET_NEON_SOURCES} ${SYNET_NEONDOT_SOURCES})
   target_compile_definitions(synet_runtime PUBLIC SYNET_HAVE_NEON_KERNELS=1)
 endif()
+# INT8 kernels (q*.cpp): the requantisation is defined as separate float
+# multiplies and adds (ref/qgemm_ref.h); never contract them into FMAs, so
+# every set and the reference round identically (aarch64 has FMA in its baseline).
+file(GLOB SYNET_QKERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/*/q*.cpp)
+set_property(SOURCE ${SYNET_QKERNEL_SOURCES} APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=off)
 
 # ---- deploy-file writer (offline, dependency-free) ----
 add_library(synet_deploy_writer STATIC runtime/src/deploy/deploy_writer.cpp)
@@ -76,9 +83,6 @@ synet_set_warnings(synet_npy)
 add_library(synet_eval STATIC apps/eval/traversability_metrics.cpp)
 target_include_directories(synet_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps/eval)
 synet_set_warnings(synet_eval)
-
-# ---- INT8 calibration: activation ranges and quantization metrics (offline; no dependencies) ----
-add_subdirectory(calibration)
 
 # ---- firmware bridge: traversability grids and the STOP decision (Eigen) ----
 add_subdirectory(firmware_bridge/grid)
@@ -107,7 +111,8 @@ if(SYNET_BUILD_TOOLS)
 
   file(GLOB SYNET_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/synet/*.cpp)
   add_executable(synet ${SYNET_APP_SOURCES})
-  target_link_libraries(synet PRIVATE synet_runtime synet_internal synet_onnx_import synet_npy synet_vision synet_eval)
+  target_link_libraries(synet PRIVATE synet_runtime synet_internal synet_onnx_import synet_npy synet_vision synet_eval
+                        synet_quantizer)
   synet_set_warnings(synet)
   # OpenCV DNN is only a peer for `synet bench --compare`; the runtime never links it.
   option(SYNET_WITH_OPENCV "Link OpenCV DNN into the synet CLI for bench --compare" ON)
@@ -123,6 +128,9 @@ if(SYNET_BUILD_TOOLS)
     endif()
   endif()
 endif()
+
+# ---- INT8 calibration (offline): activation ranges, metrics, the graph quantizer ----
+add_subdirectory(calibration)
 
 if(SYNET_BUILD_TESTS)
   enable_testing()

@@ -18,3 +18,8 @@ synet_set_warnings(synet_conv_bench)
 add_executable(synet_attention_bench attention_bench.cpp)
 target_link_libraries(synet_attention_bench PRIVATE synet_runtime synet_internal synet_fma_peak benchmark::benchmark)
 synet_set_warnings(synet_attention_bench)
+
+# INT8 kernels; vnni_peak.cpp measures the vpdpbusd peak the % figures use.
+add_executable(synet_qgemm_bench qgemm_bench.cpp vnni_peak.cpp)
+target_link_libraries(synet_qgemm_bench PRIVATE synet_runtime synet_internal synet_fma_peak benchmark::benchmark)
+synet_set_warnings(synet_qgemm_bench)

@@ -1,7 +1,15 @@
-# Offline INT8 calibration: activation statistics, the range methods, and
-# quantization-error metrics. Dependency-free (the calibrate command adds
-# OpenCV for images); never linked into the on-board runtime.
+# Offline INT8 calibration, never linked into the on-board runtime:
+#  - synet_calibration: activation statistics, the range methods and the
+#    quantization-error metrics (dependency-free);
+#  - synet_quantizer: the FP32 -> INT8 graph rewrite (uses the importer's
+#    graph passes, so it is built with the tools).
 add_library(synet_calibration STATIC range_estimator.cpp quant_metrics.cpp)
 target_include_directories(synet_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(synet_calibration PUBLIC synet_runtime)
 synet_set_warnings(synet_calibration)
+
+if(TARGET synet_onnx_import)
+  add_library(synet_quantizer STATIC graph_quantizer.cpp)
+  target_link_libraries(synet_quantizer PUBLIC synet_calibration synet_onnx_import synet_internal)
+  synet_set_warnings(synet_quantizer)
+endif()

@@ -12,5 +12,6 @@ int cmd_run(int argc, char** argv);
 int cmd_eval(int argc, char** argv);
 int cmd_synth(int argc, char** argv);
 int cmd_replay(int argc, char** argv);
+int cmd_calibrate(int argc, char** argv);
 
 }  // namespace synet::cli

@@ -18,6 +18,7 @@ constexpr Command kCommands[] = {
     {"inspect", "print a model's graph, MACs per op, weight bytes and arena plan", synet::cli::cmd_inspect},
     {"infer", "run a model on .npy inputs and write every output as .npy", synet::cli::cmd_infer},
     {"bench", "time repeated runs of a model (latency distribution)", synet::cli::cmd_bench},
+    {"calibrate", "quantize a model to INT8 from representative images; report what it cost", synet::cli::cmd_calibrate},
     {"eval", "AUROC, MaxF, AP, PRE/REC/FPR/FNR and object-centric FPR of models on images + masks",
      synet::cli::cmd_eval},
     {"synth", "paste synthetic negatives (obstacle cutouts) into the ground region of images", synet::cli::cmd_synth},

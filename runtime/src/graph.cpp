@@ -63,6 +63,9 @@ constexpr OpName kOpNames[] = {
     {OpType::kReduceMax, "ReduceMax"},
     {OpType::kIdentity, "Identity"},
     {OpType::kAttention, "Attention"},
+    {OpType::kQuantizeLinear, "QuantizeLinear"},
+    {OpType::kDequantizeLinear, "DequantizeLinear"},
+    {OpType::kQConv, "QConv"},
 };
 }  // namespace
 

@@ -112,6 +112,12 @@ enum class OpType : uint16_t {
                // scale] -> Softmax(-1) -> MatMul(., V): inputs Q [.., S_q, D],
                // K [.., S_k, D] (or [.., D, S_k] with `k_transposed` = 1),
                // V [.., S_k, D_v]; attribute `scale` (required)
+  kQuantizeLinear,    // ONNX, per-tensor (the edges of INT8 islands)
+  kDequantizeLinear,  // ONNX, per-tensor
+  kQConv,  // SyNeT-specific INT8 convolution with fused requantisation: inputs
+           // X uint8 NCHW, W int8 [M, C/group, kH, kW] (constant), scale
+           // float [M] (constant), B float [M] (optional constant), residual
+           // uint8 (optional, the output's shape); see ops/compute/qconv_op.cpp
   kCount  // keep last
 };
 

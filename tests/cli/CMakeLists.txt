@@ -5,7 +5,7 @@ target_link_libraries(npy_compare PRIVATE synet_npy)
 set(BUNDLED ${PROJECT_SOURCE_DIR}/models/bundled)
 set(EXPECT_FAIL ${CMAKE_CURRENT_SOURCE_DIR}/expect_failure.sh)
 add_test(NAME cli_help COMMAND synet --help)
-add_test(NAME cli_help_each COMMAND sh -c "for c in convert inspect infer bench run eval synth replay; do $<TARGET_FILE:synet> $c --help >/dev/null || exit 1; done")
+add_test(NAME cli_help_each COMMAND sh -c "for c in convert inspect infer bench run eval synth replay calibrate; do $<TARGET_FILE:synet> $c --help >/dev/null || exit 1; done")
 
 add_test(NAME cli_convert_bundled COMMAND synet convert ${BUNDLED}/lort_tiny.onnx -o ${CMAKE_BINARY_DIR}/lort_tiny.synet)
 set_tests_properties(cli_convert_bundled PROPERTIES FIXTURES_SETUP bundled_synet)
@@ -146,3 +146,19 @@ add_test(NAME cli_demo_model_reference COMMAND sh -c
 add_test(NAME cli_demo_model_sample COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/demo_model_test.sh $<TARGET_FILE:synet>
   ${BUNDLED}/synet_demo.onnx ${BUNDLED}/sample ${DEMO_DIR}/sample 0.85 0.97)
 set_tests_properties(cli_demo_model_reference cli_demo_model_sample PROPERTIES LABELS "cli;model")
+
+# synet calibrate: the known-answer colour model (one conv) must come out of
+# INT8 with cosine >= 0.9999 against FP32; the bundled LORT model runs
+# end to end (13 convs, quantize/dequantize at the island edges) and its INT8
+# deploy file runs; an unreadable image is skipped, an empty set refused.
+add_test(NAME cli_calibrate_int8 COMMAND sh -c
+  "cd ${OBST_DIR} && $<TARGET_FILE:synet> calibrate color_features.onnx --images frames -o color_int8.synet > cal.txt && cat cal.txt && \
+   grep -q '1 of 1 convolutions in INT8' cal.txt && \
+   awk '/INT8 vs FP32/ { for (i = 1; i <= NF; ++i) if ($i == \"cosine\") c = $(i + 1) } END { exit !(c >= 0.9999) }' cal.txt && \
+   $<TARGET_FILE:synet> inspect color_int8.synet | grep -q QConv && \
+   $<TARGET_FILE:synet> calibrate ${BUNDLED}/lort_tiny.onnx --images frames --method entropy -o tiny_int8.synet > tiny.txt && cat tiny.txt && \
+   grep -q '13 of 13 convolutions in INT8' tiny.txt && $<TARGET_FILE:synet> bench tiny_int8.synet --runs 3 > /dev/null && \
+   mkdir -p bad && cp frames/f0001.ppm bad/ && echo junk > bad/broken.png && \
+   $<TARGET_FILE:synet> calibrate color_features.onnx --images bad -o bad.synet 2> bad.err > /dev/null && grep -q 'skipping .*broken.png' bad.err && \
+   mkdir -p empty && sh ${EXPECT_FAIL} 'no usable image' $<TARGET_FILE:synet> calibrate color_features.onnx --images empty -o e.synet")
+set_tests_properties(cli_calibrate_int8 PROPERTIES FIXTURES_REQUIRED obstacle_run LABELS cli)

@@ -63,7 +63,7 @@ Expected<std::vector<DecodedTensor>> read_tensors(const fs::path& dir, const cha
 }
 
 // ONNX lets shape parameters (Reshape's shape, Slice's starts, Resize's
-// scales, ...) be graph inputs; a deployed SyNeT-RT model has them folded into
+// scales, ...) and quantization parameters be graph inputs; a deployed SyNeT-RT model has them folded into
 // constants at convert time, as `synet convert` requires. For single-node tests
 // with one data set, such inputs are turned into initializers holding the test
 // data, so the op itself is still tested. Returns how many were frozen.
@@ -77,6 +77,8 @@ int freeze_shape_parameters(onnx::ModelProto* proto, const fs::path& set_dir) {
       {"ReduceSum", {1}},   {"ReduceMean", {1}},     {"ReduceMax", {1}},  {"ReduceL2", {1}},
       {"Pad", {1, 2, 3}},   {"Expand", {1}},         {"Split", {1}},      {"Resize", {1, 2, 3}},
       {"ConstantOfShape", {0}}, {"Range", {0, 1, 2}},
+      // Quantization parameters are constants of a calibrated model.
+      {"QuantizeLinear", {1, 2}}, {"DequantizeLinear", {1, 2}},
   };
   onnx::GraphProto* g = proto->mutable_graph();
   if (g->node_size() != 1) return 0;

@@ -24,6 +24,7 @@ constexpr OpDef kComputeOps[] = {
     {OpType::kResize, resize_infer, resize_create, resize_macs, false, false},
     {OpType::kGelu, gelu_infer, gelu_create, gelu_macs, false, false},
     {OpType::kAttention, attention_infer, attention_create, attention_macs, false, false},
+    {OpType::kQConv, qconv_infer, qconv_create, qconv_macs, false, false},
 };
 }  // namespace
 

@@ -41,6 +41,8 @@ std::span<const OpDef> tensor_op_defs() {
       gather_def(),
       pad_def(),
       split_def(),
+      quantize_linear_def(),
+      dequantize_linear_def(),
   };
   return kDefs;
 }

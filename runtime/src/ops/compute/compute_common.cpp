@@ -7,11 +7,11 @@
 namespace synet::compute {
 
 namespace {
-Status check_present_input(const NodeView& v, size_t i, std::string_view what) {
+Status check_present_input(const NodeView& v, size_t i, std::string_view what, DType want = DType::kFloat32) {
   const TensorInfo* t = v.input(i);
-  if (t->dtype != DType::kFloat32)
+  if (t->dtype != want)
     return Unsupported(cat(v.where(), "input ", i, " (", what, ") '", t->name, "' has dtype ", dtype_name(t->dtype),
-                           "; only float32 is supported"));
+                           "; only ", dtype_name(want), " is supported"));
   SYNET_RETURN_IF_ERROR(check_shape(v, t->shape, cat("input ", i, " (", what, ") '", t->name, "'")));
   if (t->is_constant() && t->data == nullptr && t->nbytes() > 0)
     return InvalidModel(cat(v.where(), "constant input ", i, " (", what, ") '", t->name, "' has no data"));
@@ -27,6 +27,16 @@ Status require_float(const NodeView& v, size_t i, std::string_view what) {
 Status optional_float(const NodeView& v, size_t i, std::string_view what) {
   if (v.input(i) == nullptr) return {};
   return check_present_input(v, i, what);
+}
+
+Status require_input(const NodeView& v, size_t i, std::string_view what, DType dtype) {
+  if (v.input(i) == nullptr) return InvalidModel(cat(v.where(), "required input ", i, " (", what, ") is missing"));
+  return check_present_input(v, i, what, dtype);
+}
+
+Status optional_input(const NodeView& v, size_t i, std::string_view what, DType dtype) {
+  if (v.input(i) == nullptr) return {};
+  return check_present_input(v, i, what, dtype);
 }
 
 Status check_rank(const NodeView& v, size_t i, std::string_view what, int min_rank, int max_rank) {

@@ -30,6 +30,9 @@ using ops::set_output;
 Status require_float(const NodeView& v, size_t i, std::string_view what);
 // Like require_float, but the input may be absent.
 Status optional_float(const NodeView& v, size_t i, std::string_view what);
+// The same for any dtype (the INT8 ops' uint8 / int8 inputs).
+Status require_input(const NodeView& v, size_t i, std::string_view what, DType dtype);
+Status optional_input(const NodeView& v, size_t i, std::string_view what, DType dtype);
 Status check_rank(const NodeView& v, size_t i, std::string_view what, int min_rank, int max_rank);
 // Constant float32 tensor of rank 0 or 1.
 Expected<std::vector<float>> const_floats(const NodeView& v, size_t i, std::string_view what);

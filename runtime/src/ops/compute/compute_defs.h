@@ -27,6 +27,7 @@ SYNET_COMPUTE_OP(layernorm)
 SYNET_COMPUTE_OP(reduce)  // ReduceMean, ReduceSum, ReduceL2, ReduceMax (dispatch on node.op)
 SYNET_COMPUTE_OP(gelu)
 SYNET_COMPUTE_OP(attention)  // fused Q·Kᵀ -> softmax -> ·V (SyNeT-specific)
+SYNET_COMPUTE_OP(qconv)      // INT8 convolution, requantisation fused (SyNeT-specific)
 
 #undef SYNET_COMPUTE_OP
 

@@ -14,23 +14,7 @@
 
 namespace synet::compute {
 
-namespace {
-
-Expected<ConvParams> parse_conv(const NodeView& v) {
-  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 4, 1, 1));
-  SYNET_RETURN_IF_ERROR(check_attrs(v, {{"auto_pad", AttrType::kString},
-                                        {"dilations", AttrType::kInts},
-                                        {"group", AttrType::kInt},
-                                        {"kernel_shape", AttrType::kInts},
-                                        {"pads", AttrType::kInts},
-                                        {"strides", AttrType::kInts},
-                                        {"activation", AttrType::kString},
-                                        {"clip_min", AttrType::kFloat},
-                                        {"clip_max", AttrType::kFloat}}));
-  SYNET_RETURN_IF_ERROR(require_float(v, 0, "X"));
-  SYNET_RETURN_IF_ERROR(require_float(v, 1, "W"));
-  SYNET_RETURN_IF_ERROR(optional_float(v, 2, "B"));
-  SYNET_RETURN_IF_ERROR(optional_float(v, 3, "residual"));
+Expected<ConvParams> parse_conv_geometry(const NodeView& v) {
   const Shape& xs = v.input(0)->shape;
   const Shape& ws = v.input(1)->shape;
   if (xs.rank != 4)
@@ -78,6 +62,27 @@ Expected<ConvParams> parse_conv(const NodeView& v) {
   p.out_w = win.out[1];
   SYNET_RETURN_IF_ERROR(check_shape(v, Shape{p.batch, p.out_c, p.out_h, p.out_w}, "output Y"));
 
+  return p;
+}
+
+namespace {
+
+Expected<ConvParams> parse_conv(const NodeView& v) {
+  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 4, 1, 1));
+  SYNET_RETURN_IF_ERROR(check_attrs(v, {{"auto_pad", AttrType::kString},
+                                        {"dilations", AttrType::kInts},
+                                        {"group", AttrType::kInt},
+                                        {"kernel_shape", AttrType::kInts},
+                                        {"pads", AttrType::kInts},
+                                        {"strides", AttrType::kInts},
+                                        {"activation", AttrType::kString},
+                                        {"clip_min", AttrType::kFloat},
+                                        {"clip_max", AttrType::kFloat}}));
+  SYNET_RETURN_IF_ERROR(require_float(v, 0, "X"));
+  SYNET_RETURN_IF_ERROR(require_float(v, 1, "W"));
+  SYNET_RETURN_IF_ERROR(optional_float(v, 2, "B"));
+  SYNET_RETURN_IF_ERROR(optional_float(v, 3, "residual"));
+  SYNET_ASSIGN_OR_RETURN(ConvParams p, parse_conv_geometry(v));
   if (const TensorInfo* b = v.input(2)) {
     if (b->shape.rank != 1 || b->shape[0] != p.out_c)
       return InvalidModel(cat(v.where(), "bias B has shape ", b->shape.to_string(), "; expected [", p.out_c, "]"));

@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "ops/op_def.h"
+#include "ref/conv_ref.h"
 
 namespace synet::compute {
 
@@ -35,5 +36,11 @@ Status resolve_window(const NodeView& v, int64_t in_h, int64_t in_w, const int64
 // Reads a 2-element ints attribute (kernel_shape, strides, dilations) that
 // must be positive; `fallback` when absent.
 Status read_pair(const NodeView& v, const char* attr, int64_t fallback, int64_t out[2]);
+
+// The geometry of a 2-D convolution node (input 0 NCHW, input 1 the weight
+// [M, C/group, kH, kW]) from its shapes and window attributes: channels,
+// group, kernel, stride, dilation, padding and the output size, all checked.
+// Shared by Conv (float) and QConv (int8); dtypes are each op's own check.
+Expected<ConvParams> parse_conv_geometry(const NodeView& v);
 
 }  // namespace synet::compute

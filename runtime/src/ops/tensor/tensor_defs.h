@@ -21,5 +21,7 @@ OpDef slice_def();
 OpDef gather_def();
 OpDef pad_def();
 OpDef split_def();
+OpDef quantize_linear_def();    // per-tensor uint8 / int8
+OpDef dequantize_linear_def();
 
 }  // namespace synet::tensor

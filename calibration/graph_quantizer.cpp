@@ -1,0 +1,198 @@
+#include "graph_quantizer.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "passes.h"
+
+namespace synet::calib {
+
+namespace {
+
+constexpr int kX = 0, kW = 1, kB = 2, kResidual = 3;
+
+int32_t input_at(const Node& n, int i) { return static_cast<size_t>(i) < n.inputs.size() ? n.inputs[i] : -1; }
+
+bool quantizable(const Graph& g, const Node& n, const std::set<std::string>& keep) {
+  return n.op == OpType::kConv && !keep.count(n.name) && conv_fp32_reason(g, n).empty();
+}
+
+// int8 weights [M, ...] with per-row scale max|w| / 127 (an all-zero row: 1).
+void quantize_weights(const TensorInfo& w, std::vector<int8_t>* q, std::vector<float>* scales) {
+  const int64_t m = w.shape[0];
+  const float* src = w.as<float>();
+  const std::span<const float> all(src, static_cast<size_t>(w.shape.numel()));
+  *scales = int8_weight_scales(all, m);
+  q->resize(all.size());
+  const size_t per = all.size() / static_cast<size_t>(m);
+  for (size_t r = 0; r < static_cast<size_t>(m); ++r)
+    for (size_t k = 0; k < per; ++k) {
+      const float v = std::nearbyint(all[r * per + k] / (*scales)[r]);
+      (*q)[r * per + k] = static_cast<int8_t>(std::clamp(v, -127.f, 127.f));
+    }
+}
+
+}  // namespace
+
+std::string conv_fp32_reason(const Graph& g, const Node& n) {
+  if (n.op != OpType::kConv) return "not a Conv";
+  const std::string act = n.attr_string("activation", "");
+  if (!act.empty() && act != "relu") return "activation '" + act + "' has no INT8 epilogue";
+  const int32_t w = input_at(n, kW), x = input_at(n, kX);
+  if (w < 0 || !g.tensors[static_cast<size_t>(w)].is_constant()) return "weights are not constant";
+  if (x < 0 || g.tensors[static_cast<size_t>(x)].shape.rank != 4) return "input is not NCHW";
+  const int32_t b = input_at(n, kB);
+  if (b >= 0 && !g.tensors[static_cast<size_t>(b)].is_constant()) return "bias is not constant";
+  return "";
+}
+
+std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::string>& keep_fp32) {
+  std::vector<int32_t> out;
+  auto add = [&](int32_t t) {
+    if (t >= 0 && std::find(out.begin(), out.end(), t) == out.end()) out.push_back(t);
+  };
+  for (const Node& n : g.nodes) {
+    if (!quantizable(g, n, keep_fp32)) continue;
+    add(input_at(n, kX));
+    add(input_at(n, kResidual));
+    add(n.outputs[0]);
+  }
+  return out;
+}
+
+Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantParams>& ranges,
+                               const QuantizeOptions& options, QuantizeSummary* summary) {
+  QuantizeSummary sum;
+  Graph q = g;  // tensor indices of g stay valid in q; new tensors are appended
+  q.nodes.clear();
+  auto params = [&](int32_t t) -> Expected<QuantParams> {
+    auto it = ranges.find(t);
+    if (it == ranges.end())
+      return InvalidArgument("no calibration range for tensor '" + g.tensors[static_cast<size_t>(t)].name + "'");
+    return it->second;
+  };
+
+  // Which outputs do quantized consumers read as uint8, and which does
+  // anything else read as float?
+  std::vector<char> quant_conv(g.nodes.size(), 0);
+  for (size_t i = 0; i < g.nodes.size(); ++i) quant_conv[i] = quantizable(g, g.nodes[i], options.keep_fp32);
+  std::vector<char> read_u8(g.tensors.size(), 0), read_f32(g.tensors.size(), 0);
+  for (size_t i = 0; i < g.nodes.size(); ++i) {
+    const Node& n = g.nodes[i];
+    for (size_t k = 0; k < n.inputs.size(); ++k) {
+      const int32_t t = n.inputs[k];
+      if (t < 0) continue;
+      const bool as_u8 = quant_conv[i] && (static_cast<int>(k) == kX || static_cast<int>(k) == kResidual);
+      (as_u8 ? read_u8 : read_f32)[static_cast<size_t>(t)] = 1;
+    }
+  }
+  for (int32_t t : g.outputs) read_f32[static_cast<size_t>(t)] = 1;
+
+  std::vector<int32_t> u8_of(g.tensors.size(), -1);  // the uint8 twin of a tensor, once made
+  auto scalar = [&](const std::string& name, DType dt, const void* v) { return q.add_constant(name, dt, Shape{}, v); };
+
+  // The uint8 version of FP32 tensor t, quantizing it here if needed.
+  auto u8_input = [&](int32_t t) -> Expected<int32_t> {
+    if (u8_of[static_cast<size_t>(t)] >= 0) return u8_of[static_cast<size_t>(t)];
+    SYNET_ASSIGN_OR_RETURN(QuantParams p, params(t));
+    const TensorInfo& src = g.tensors[static_cast<size_t>(t)];
+    const uint8_t zp = static_cast<uint8_t>(p.zero_point);
+    const int32_t s = scalar(src.name + "_scale", DType::kFloat32, &p.scale);
+    const int32_t z = scalar(src.name + "_zero_point", DType::kUint8, &zp);
+    const int32_t out = q.add_tensor(src.name + "_u8", DType::kUint8, src.shape, TensorKind::kIntermediate);
+    Node qn;
+    qn.name = src.name + "_quantize";
+    qn.op = OpType::kQuantizeLinear;
+    qn.inputs = {t, s, z};
+    qn.outputs = {out};
+    q.nodes.push_back(std::move(qn));
+    ++sum.quantize_nodes;
+    u8_of[static_cast<size_t>(t)] = out;
+    return out;
+  };
+
+  for (size_t i = 0; i < g.nodes.size(); ++i) {
+    const Node& n = g.nodes[i];
+    if (!quant_conv[i]) {
+      if (n.op == OpType::kConv) {
+        const std::string why = options.keep_fp32.count(n.name) ? "kept in FP32 by request" : conv_fp32_reason(g, n);
+        sum.fp32.push_back(n.name + ": " + why);
+      }
+      q.nodes.push_back(n);
+      continue;
+    }
+    const int32_t x = input_at(n, kX), res = input_at(n, kResidual), bias = input_at(n, kB), y = n.outputs[0];
+    SYNET_ASSIGN_OR_RETURN(QuantParams px, params(x));
+    SYNET_ASSIGN_OR_RETURN(QuantParams py, params(y));
+    SYNET_ASSIGN_OR_RETURN(int32_t xq, u8_input(x));
+    int32_t rq = -1;
+    QuantParams pr;
+    if (res >= 0) {
+      SYNET_ASSIGN_OR_RETURN(pr, params(res));
+      SYNET_ASSIGN_OR_RETURN(rq, u8_input(res));
+    }
+    const TensorInfo& w = g.tensors[static_cast<size_t>(n.inputs[kW])];
+    std::vector<int8_t> wq;
+    std::vector<float> ws;
+    quantize_weights(w, &wq, &ws);
+    const int64_t m = w.shape[0];
+    // Float output when nothing quantized reads y (one op less than u8 + Dequantize).
+    const bool float_out = !read_u8[static_cast<size_t>(y)] && res < 0;
+    std::vector<float> scale(static_cast<size_t>(m)), b(static_cast<size_t>(m), 0.f);
+    const float* bsrc = bias >= 0 ? g.tensors[static_cast<size_t>(bias)].as<float>() : nullptr;
+    for (int64_t r = 0; r < m; ++r) {
+      const float s = ws[static_cast<size_t>(r)] * px.scale;
+      scale[static_cast<size_t>(r)] = float_out ? s : s / py.scale;
+      if (bsrc) b[static_cast<size_t>(r)] = float_out ? bsrc[r] : bsrc[r] / py.scale;
+    }
+    Node qc;
+    qc.name = n.name;
+    qc.op = OpType::kQConv;
+    for (const char* a : {"auto_pad", "dilations", "group", "kernel_shape", "pads", "strides"})
+      if (const Attribute* at = n.find_attr(a)) qc.attrs.push_back(*at);
+    qc.set_attr_int("x_zero_point", px.zero_point);
+    const int32_t wt = q.add_constant(n.name + "_w_int8", DType::kInt8, w.shape, wq.data());
+    const int32_t st = q.add_constant(n.name + "_requant_scale", DType::kFloat32, Shape{m}, scale.data());
+    const int32_t bt = bsrc ? q.add_constant(n.name + "_requant_bias", DType::kFloat32, Shape{m}, b.data()) : -1;
+    qc.inputs = {xq, wt, st, bt};
+    const bool relu = n.attr_string("activation", "") == "relu";
+    if (float_out) {
+      qc.set_attr_string("output", "float32");
+      if (relu) qc.set_attr_int("relu", 1);
+      qc.outputs = {y};
+    } else {
+      qc.set_attr_int("y_zero_point", py.zero_point);
+      if (relu) qc.set_attr_int("y_min", py.zero_point);
+      if (rq >= 0) {
+        qc.inputs.push_back(rq);
+        qc.set_attr_int("residual_zero_point", pr.zero_point);
+        qc.set_attr_float("residual_scale", pr.scale / py.scale);
+      }
+      const TensorInfo& yt = g.tensors[static_cast<size_t>(y)];
+      const int32_t yq = q.add_tensor(yt.name + "_u8", DType::kUint8, yt.shape, TensorKind::kIntermediate);
+      u8_of[static_cast<size_t>(y)] = yq;
+      qc.outputs = {yq};
+    }
+    if (qc.inputs.back() == -1) qc.inputs.pop_back();
+    q.nodes.push_back(std::move(qc));
+    ++sum.quantized;
+    if (!float_out && read_f32[static_cast<size_t>(y)]) {
+      const uint8_t zp = static_cast<uint8_t>(py.zero_point);
+      const std::string& yn = g.tensors[static_cast<size_t>(y)].name;
+      Node dq;
+      dq.name = yn + "_dequantize";
+      dq.op = OpType::kDequantizeLinear;
+      dq.inputs = {u8_of[static_cast<size_t>(y)], scalar(yn + "_scale", DType::kFloat32, &py.scale),
+                   scalar(yn + "_zero_point", DType::kUint8, &zp)};
+      dq.outputs = {y};
+      q.nodes.push_back(std::move(dq));
+      ++sum.dequantize_nodes;
+    }
+  }
+  SYNET_RETURN_IF_ERROR(eliminate_dead_code(q));
+  SYNET_RETURN_IF_ERROR(check_graph(q).with_context("the quantized graph is invalid (a SyNeT-RT bug): "));
+  if (summary) *summary = std::move(sum);
+  return q;
+}
+
+}  // namespace synet::calib

@@ -1,0 +1,52 @@
+// Rewrites an FP32 graph into the INT8 graph the runtime executes, given an
+// activation range for each tensor that needs one (range_estimator.h).
+//
+// Every Conv whose activation is none or ReLU and whose weights are constant
+// becomes a QConv (ops/compute/qconv_op.cpp): int8 weights, symmetric per
+// output channel; uint8 activations with the tensor's zero point; bias,
+// residual add and ReLU fused into the requantisation. Everything else stays
+// FP32. At the edges of the INT8 islands:
+//   - a Conv input that is FP32 gets one QuantizeLinear (shared by all its
+//     quantized consumers);
+//   - a QConv output that something FP32 reads (or a graph output) is either
+//     produced directly in float (QConv output = float32, when no quantized
+//     consumer reads it) or dequantised once by a DequantizeLinear.
+// Graph inputs and outputs keep their FP32 dtype, names and shapes, so a
+// quantized model is a drop-in replacement for the FP32 one.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "graph.h"
+#include "range_estimator.h"
+#include "synet/status.h"
+
+namespace synet::calib {
+
+// Why a Conv stays FP32 ("" when it can be quantized).
+std::string conv_fp32_reason(const Graph& g, const Node& n);
+
+// The tensors quantize_graph needs ranges for: each quantizable Conv's input,
+// residual and output, in node order, without repeats.
+std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::string>& keep_fp32 = {});
+
+struct QuantizeOptions {
+  std::set<std::string> keep_fp32;  // Conv node names to leave in FP32
+};
+
+struct QuantizeSummary {
+  int quantized = 0;                // Convs now QConv
+  std::vector<std::string> fp32;    // "name: reason" for Convs left in FP32
+  int quantize_nodes = 0, dequantize_nodes = 0;
+};
+
+// `ranges` maps tensor index (in g) -> uint8 parameters; every tensor of
+// tensors_needing_ranges(g, keep_fp32) must be there.
+Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantParams>& ranges,
+                               const QuantizeOptions& options, QuantizeSummary* summary = nullptr);
+
+}  // namespace synet::calib
