@@ -3,7 +3,7 @@
 #    quantization-error metrics (dependency-free);
 #  - synet_quantizer: the FP32 -> INT8 graph rewrite (uses the importer's
 #    graph passes, so it is built with the tools).
-add_library(synet_calibration STATIC range_estimator.cpp quant_metrics.cpp)
+add_library(synet_calibration STATIC range_estimator.cpp quant_metrics.cpp trt_cache.cpp)
 target_include_directories(synet_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(synet_calibration PUBLIC synet_runtime)
 synet_set_warnings(synet_calibration)

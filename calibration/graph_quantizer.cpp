@@ -74,8 +74,10 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
 
   // Which outputs do quantized consumers read as uint8, and which does
   // anything else read as float?
+  std::set<std::string> keep = options.keep_fp32;
+  keep.insert(options.sensitive.begin(), options.sensitive.end());
   std::vector<char> quant_conv(g.nodes.size(), 0);
-  for (size_t i = 0; i < g.nodes.size(); ++i) quant_conv[i] = quantizable(g, g.nodes[i], options.keep_fp32);
+  for (size_t i = 0; i < g.nodes.size(); ++i) quant_conv[i] = quantizable(g, g.nodes[i], keep);
   std::vector<char> read_u8(g.tensors.size(), 0), read_f32(g.tensors.size(), 0);
   for (size_t i = 0; i < g.nodes.size(); ++i) {
     const Node& n = g.nodes[i];
@@ -115,7 +117,9 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
     const Node& n = g.nodes[i];
     if (!quant_conv[i]) {
       if (n.op == OpType::kConv) {
-        const std::string why = options.keep_fp32.count(n.name) ? "kept in FP32 by request" : conv_fp32_reason(g, n);
+        const std::string why = options.keep_fp32.count(n.name)   ? "kept in FP32 by request"
+                                : options.sensitive.count(n.name) ? "sensitive (mixed precision)"
+                                                                  : conv_fp32_reason(g, n);
         sum.fp32.push_back(n.name + ": " + why);
       }
       q.nodes.push_back(n);

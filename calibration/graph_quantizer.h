@@ -35,7 +35,8 @@ std::string conv_fp32_reason(const Graph& g, const Node& n);
 std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::string>& keep_fp32 = {});
 
 struct QuantizeOptions {
-  std::set<std::string> keep_fp32;  // Conv node names to leave in FP32
+  std::set<std::string> keep_fp32;  // Conv node names to leave in FP32 (asked for)
+  std::set<std::string> sensitive;  // ... and those mixed precision sent back to FP32
 };
 
 struct QuantizeSummary {

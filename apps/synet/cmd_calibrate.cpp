@@ -10,6 +10,8 @@
 //   4. the report: per-tensor activation SQNR on the held-out images (worst
 //      first), and the output's cosine and Pearson correlation vs FP32.
 #include <algorithm>
+#include <chrono>
+#include <functional>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -31,6 +33,7 @@
 #include "preprocess.h"
 #include "quant_metrics.h"
 #include "range_estimator.h"
+#include "trt_cache.h"
 
 namespace synet::cli {
 
@@ -94,6 +97,9 @@ int cmd_calibrate(int argc, char** argv) {
       {"--percentile", "", true, false, "for --method percentile (default 99.99)"},
       {"--holdout", "", true, false, "images kept out of calibration to measure the cost (default: every 5th)"},
       {"--keep-fp32", "", true, true, "a Conv node name to leave in FP32 (repeatable)"},
+      {"--target-cosine", "", true, false,
+       "keep the most sensitive convolutions in FP32 until the output's held-out cosine vs FP32 reaches this"},
+      {"--trt-cache", "", true, false, "also write the ranges as a TensorRT INT8 calibration cache"},
       {"--threads", "-t", true, false, "inference threads (default 2)"},
       {"--input", "", true, true, "NAME:SHAPE for an .onnx model with symbolic input dims"},
   };
@@ -128,6 +134,11 @@ int cmd_calibrate(int argc, char** argv) {
     return 2;
   }
   const int threads = std::max(1, std::atoi(args.get("--threads", "2").c_str()));
+  const double target_cosine = std::atof(args.get("--target-cosine", "0").c_str());
+  if (args.has("--target-cosine") && !(target_cosine > 0 && target_cosine <= 1)) {
+    std::fprintf(stderr, "synet calibrate: --target-cosine must be in (0, 1]\n");
+    return 2;
+  }
   const std::set<std::string> keep(args.all("--keep-fp32").begin(), args.all("--keep-fp32").end());
 
   auto model = load_model_any(args.positional[0], args.all("--input"));
@@ -220,42 +231,121 @@ int cmd_calibrate(int argc, char** argv) {
   for (size_t j = 0; j < observed.size(); ++j)
     params[observed[j]] = calib::uint8_params(calib::choose_range(hist[j], *method, percentile));
 
-  // 3. The INT8 graph.
-  calib::QuantizeOptions qo;
-  qo.keep_fp32 = keep;
+  // 3. FP32 reference on the held-out images: per-tensor SQNR of the uint8
+  // round trip, and the outputs every INT8 candidate is compared with.
+  const std::string out_name = fp32.tensors[static_cast<size_t>(fp32.outputs[0])].name;
+  std::vector<double> sqnr_sum(observed.size(), 0.0);
+  std::vector<std::vector<float>> ref_out(held_idx.size());
+  std::vector<float> fq;
+  {
+    Progress bar{"FP32 reference", held_idx.size()};
+    for (size_t k = 0; k < held_idx.size(); ++k) {
+      Status st = run_image(*runner, held_idx[k]);
+      if (!st.ok()) return fail(names[held_idx[k]], st);
+      for (size_t j = 0; j < observed.size(); ++j) {
+        const auto x = view_of(*runner->session, fp32.tensors[static_cast<size_t>(observed[j])].name);
+        fake_quantize(x, params[observed[j]], &fq);
+        sqnr_sum[j] += std::min(calib::sqnr_db(x, fq), 200.0);
+      }
+      const auto ref = view_of(*runner->session, out_name);
+      ref_out[k].assign(ref.begin(), ref.end());
+      bar.step(k + 1);
+    }
+  }
+  struct Eval {
+    double cosine = 0, worst = 1, pearson = 0, ms = 0;
+  };
+  // An INT8 graph on the held-out images: output agreement and latency.
+  auto evaluate = [&](const Graph& g) -> Expected<Eval> {
+    SYNET_ASSIGN_OR_RETURN(Runner r, make_runner(g, threads));
+    Eval e;
+    for (size_t k = 0; k < held_idx.size(); ++k) {
+      SYNET_RETURN_IF_ERROR(run_image(r, held_idx[k]));
+      const auto got = view_of(*r.session, out_name);
+      const double c = calib::cosine_similarity(ref_out[k], got);
+      e.cosine += c;
+      e.worst = std::min(e.worst, c);
+      e.pearson += calib::pearson_correlation(ref_out[k], got);
+    }
+    // Latency: the best of 5 warm runs of the session alone (no preprocessing).
+    for (int i = 0; i < 5; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      SYNET_RETURN_IF_ERROR(r.session->run());
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      e.ms = i == 0 ? ms : std::min(e.ms, ms);
+    }
+    e.cosine /= static_cast<double>(held_idx.size());
+    e.pearson /= static_cast<double>(held_idx.size());
+    return e;
+  };
+  auto build = [&](const std::set<std::string>& sensitive, calib::QuantizeSummary* sum) {
+    calib::QuantizeOptions qo;
+    qo.keep_fp32 = keep;
+    qo.sensitive = sensitive;
+    return calib::quantize_graph(fp32, params, qo, sum);
+  };
+
+  // 4. The INT8 graph; with --target-cosine, the most sensitive convolutions
+  // (each measured quantized alone) go back to FP32 until the target holds.
   calib::QuantizeSummary summary;
-  auto int8 = calib::quantize_graph(fp32, params, qo, &summary);
+  auto int8 = build({}, &summary);
   if (!int8.ok()) return fail("quantize", int8.status());
+  auto all_int8 = evaluate(*int8);
+  if (!all_int8.ok()) return fail("INT8 session", all_int8.status());
+  Eval final_eval = *all_int8;
+  std::set<std::string> chosen;  // sent back to FP32 by mixed precision
+  if (args.has("--target-cosine") && final_eval.cosine < target_cosine) {
+    std::vector<std::string> convs;
+    for (const Node& n : fp32.nodes)
+      if (n.op == OpType::kConv && !keep.count(n.name) && calib::conv_fp32_reason(fp32, n).empty()) convs.push_back(n.name);
+    std::vector<std::pair<double, std::string>> drop;
+    Progress bar{"sensitivity", convs.size()};
+    for (size_t i = 0; i < convs.size(); ++i) {
+      std::set<std::string> others(convs.begin(), convs.end());
+      others.erase(convs[i]);
+      auto g = build(others, nullptr);
+      if (!g.ok()) return fail("quantize", g.status());
+      auto e = evaluate(*g);
+      if (!e.ok()) return fail("sensitivity", e.status());
+      drop.emplace_back(1.0 - e->cosine, convs[i]);
+      bar.step(i + 1);
+    }
+    std::sort(drop.begin(), drop.end(), std::greater<>());
+    std::printf("sensitivity (cosine drop with only this convolution in INT8), worst first:\n");
+    for (size_t i = 0; i < drop.size() && i < 10; ++i) std::printf("  %-44.44s %.3e\n", drop[i].second.c_str(), drop[i].first);
+    for (const auto& [d, name] : drop) {
+      chosen.insert(name);
+      auto g = build(chosen, &summary);
+      if (!g.ok()) return fail("quantize", g.status());
+      auto e = evaluate(*g);
+      if (!e.ok()) return fail("INT8 session", e.status());
+      int8 = std::move(g);
+      final_eval = *e;
+      if (final_eval.cosine >= target_cosine) break;
+    }
+    if (final_eval.cosine < target_cosine)
+      std::fprintf(stderr, "synet calibrate: warning: cosine %.6f misses the target %.6f even with every convolution in FP32\n",
+                   final_eval.cosine, target_cosine);
+  }
   int8->metadata.emplace_back("quantization.method", calib::range_method_name(*method));
   int8->metadata.emplace_back("quantization.calibration_images", std::to_string(calib_idx.size()));
   Status st = write_deploy_file(*int8, args.get("--output"));
   if (!st.ok()) return fail("write", st);
-
-  // 4. The report, on the held-out images.
-  auto qrun = make_runner(*int8, threads);
-  if (!qrun.ok()) return fail("INT8 session", qrun.status());
-  const std::string out_name = fp32.tensors[static_cast<size_t>(fp32.outputs[0])].name;
-  std::vector<double> sqnr_sum(observed.size(), 0.0);
-  double cos_sum = 0, pearson_sum = 0, worst_cos = 1;
-  std::vector<float> fq, ref_out;
-  Progress bar{"held-out comparison", held_idx.size()};
-  for (size_t k = 0; k < held_idx.size(); ++k) {
-    st = run_image(*runner, held_idx[k]);
-    if (st.ok()) st = run_image(*qrun, held_idx[k]);
-    if (!st.ok()) return fail(names[held_idx[k]], st);
-    for (size_t j = 0; j < observed.size(); ++j) {
-      const auto x = view_of(*runner->session, fp32.tensors[static_cast<size_t>(observed[j])].name);
-      fake_quantize(x, params[observed[j]], &fq);
-      sqnr_sum[j] += std::min(calib::sqnr_db(x, fq), 200.0);
+  if (args.has("--trt-cache")) {
+    std::vector<std::pair<std::string, calib::Range>> ranges;
+    for (int32_t t : observed) {
+      const calib::QuantParams& p = params[t];
+      ranges.emplace_back(fp32.tensors[static_cast<size_t>(t)].name,
+                          calib::Range{-p.zero_point * p.scale, (255 - p.zero_point) * p.scale});
     }
-    const auto ref = view_of(*runner->session, out_name);
-    const auto got = view_of(*qrun->session, out_name);
-    const double c = calib::cosine_similarity(ref, got);
-    cos_sum += c;
-    worst_cos = std::min(worst_cos, c);
-    pearson_sum += calib::pearson_correlation(ref, got);
-    bar.step(k + 1);
+    std::FILE* f = std::fopen(args.get("--trt-cache").c_str(), "w");
+    const std::string text = calib::trt_calibration_cache(ranges);
+    if (f == nullptr || std::fwrite(text.data(), 1, text.size(), f) != text.size())
+      return fail("--trt-cache", IoError("cannot write '" + args.get("--trt-cache") + "'"));
+    std::fclose(f);
   }
+
+  // 5. The report.
   const double nh = static_cast<double>(held_idx.size());
   std::vector<size_t> order(observed.size());
   for (size_t j = 0; j < order.size(); ++j) order[j] = j;
@@ -276,8 +366,13 @@ int cmd_calibrate(int argc, char** argv) {
     std::printf("  %-40.40s %10.2f %12.5g %12.5g %4d\n", fp32.tensors[static_cast<size_t>(observed[j])].name.c_str(),
                 sqnr_sum[j] / nh, -p.zero_point * p.scale, (255 - p.zero_point) * p.scale, p.zero_point);
   }
+  if (!chosen.empty())
+    std::printf("\nmixed precision for cosine >= %.6f: all-INT8 cosine %.6f at %.2f ms; with %zu convolution(s) back in "
+                "FP32: %.2f ms (%+.2f ms)\n",
+                target_cosine, all_int8->cosine, all_int8->ms, chosen.size(), final_eval.ms,
+                final_eval.ms - all_int8->ms);
   std::printf("\noutput '%s', INT8 vs FP32 on held-out images: cosine %.6f (worst %.6f), Pearson %.6f\n",
-              out_name.c_str(), cos_sum / nh, worst_cos, pearson_sum / nh);
+              out_name.c_str(), final_eval.cosine, final_eval.worst, final_eval.pearson);
   return 0;
 }
 

@@ -7,6 +7,7 @@
 
 #include "quant_metrics.h"
 #include "range_estimator.h"
+#include "trt_cache.h"
 
 namespace synet::calib {
 namespace {
@@ -165,6 +166,19 @@ TEST(QuantMetrics, SqnrCosinePearson) {
   EXPECT_NEAR(pearson_correlation(m1, m2), -1.0, 1e-12);
   const std::vector<float> x = {1.f, 0.f}, y = {0.f, 1.f};
   EXPECT_EQ(cosine_similarity(x, y), 0.0);
+}
+
+}  // namespace
+}  // namespace synet::calib
+
+namespace synet::calib {
+namespace {
+
+TEST(TrtCache, SymmetricScaleAsBigEndianHex) {
+  // amax 127 -> scale 1.0 = 0x3f800000; amax 2.54 -> 0.02 = 0x3ca3d70a; an
+  // all-zero tensor gets 1/127 = 0x3c010204.
+  const std::string cache = trt_calibration_cache({{"input", {-127.f, 3.f}}, {"relu_out", {0.f, 2.54f}}, {"zeros", {0.f, 0.f}}});
+  EXPECT_EQ(cache, "TRT-8601-EntropyCalibration2\ninput: 3f800000\nrelu_out: 3ca3d70a\nzeros: 3c010204\n");
 }
 
 }  // namespace
