@@ -8,7 +8,7 @@ set -euo pipefail
 pkgs=(build-essential cmake ninja-build ccache pkg-config libeigen3-dev libopencv-dev libgtest-dev libgmock-dev libbenchmark-dev
       libonnx-dev libprotobuf-dev protobuf-compiler)
 if [[ "${1:-}" == "--test" ]]; then
-  pkgs+=(python3-numpy python3-torch python3-torchvision python3-onnx clang libclang-rt-14-dev libopencv-dev)
+  pkgs+=(python3-numpy python3-torch python3-torchvision python3-onnx python3-sklearn clang libclang-rt-14-dev libopencv-dev)
   # CAN tests: candump/cansend, python-can, and can-vm's VM (kernel with vcan, qemu, initramfs tools)
   pkgs+=(can-utils python3-can iproute2 qemu-system-x86 linux-image-amd64 busybox-static cpio kmod xz-utils binutils)
 fi
