@@ -37,7 +37,7 @@ void quantize_weights(const TensorInfo& w, std::vector<int8_t>* q, std::vector<f
 std::string conv_fp32_reason(const Graph& g, const Node& n) {
   if (n.op != OpType::kConv) return "not a Conv";
   const std::string act = n.attr_string("activation", "");
-  if (!act.empty() && act != "relu") return "activation '" + act + "' has no INT8 epilogue";
+  if (!act.empty() && act != "relu" && act != "clip") return "activation '" + act + "' has no INT8 epilogue";
   const int32_t w = input_at(n, kW), x = input_at(n, kX);
   if (w < 0 || !g.tensors[static_cast<size_t>(w)].is_constant()) return "weights are not constant";
   if (x < 0 || g.tensors[static_cast<size_t>(x)].shape.rank != 4) return "input is not NCHW";
@@ -140,8 +140,11 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
     std::vector<float> ws;
     quantize_weights(w, &wq, &ws);
     const int64_t m = w.shape[0];
-    // Float output when nothing quantized reads y (one op less than u8 + Dequantize).
-    const bool float_out = !read_u8[static_cast<size_t>(y)] && res < 0;
+    const std::string act = n.attr_string("activation", "");
+    const bool relu = act == "relu", clip = act == "clip";
+    // Float output when nothing quantized reads y (one op less than u8 +
+    // Dequantize); the float epilogue knows ReLU but not Clip.
+    const bool float_out = !read_u8[static_cast<size_t>(y)] && res < 0 && !clip;
     std::vector<float> scale(static_cast<size_t>(m)), b(static_cast<size_t>(m), 0.f);
     const float* bsrc = bias >= 0 ? g.tensors[static_cast<size_t>(bias)].as<float>() : nullptr;
     for (int64_t r = 0; r < m; ++r) {
@@ -159,7 +162,6 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
     const int32_t st = q.add_constant(n.name + "_requant_scale", DType::kFloat32, Shape{m}, scale.data());
     const int32_t bt = bsrc ? q.add_constant(n.name + "_requant_bias", DType::kFloat32, Shape{m}, b.data()) : -1;
     qc.inputs = {xq, wt, st, bt};
-    const bool relu = n.attr_string("activation", "") == "relu";
     if (float_out) {
       qc.set_attr_string("output", "float32");
       if (relu) qc.set_attr_int("relu", 1);
@@ -167,6 +169,17 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
     } else {
       qc.set_attr_int("y_zero_point", py.zero_point);
       if (relu) qc.set_attr_int("y_min", py.zero_point);
+      if (clip) {
+        // Clip(lo, hi) (ReLU6) is the output clamp at the nearest levels.
+        auto level = [&](float v, float fallback) {
+          if (!std::isfinite(v)) return fallback;
+          return std::clamp(std::nearbyint(v / py.scale) + static_cast<float>(py.zero_point), 0.f, 255.f);
+        };
+        const float lo = level(n.attr_float("clip_min", -INFINITY), 0.f);
+        const float hi = std::max(lo, level(n.attr_float("clip_max", INFINITY), 255.f));
+        qc.set_attr_int("y_min", static_cast<int64_t>(lo));
+        qc.set_attr_int("y_max", static_cast<int64_t>(hi));
+      }
       if (rq >= 0) {
         qc.inputs.push_back(rq);
         qc.set_attr_int("residual_zero_point", pr.zero_point);

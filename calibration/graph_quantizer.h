@@ -1,7 +1,8 @@
 // Rewrites an FP32 graph into the INT8 graph the runtime executes, given an
 // activation range for each tensor that needs one (range_estimator.h).
 //
-// Every Conv whose activation is none or ReLU and whose weights are constant
+// Every Conv whose activation is none, ReLU or Clip (ReLU6: the output clamp
+// at the nearest levels) and whose weights are constant
 // becomes a QConv (ops/compute/qconv_op.cpp): int8 weights, symmetric per
 // output channel; uint8 activations with the tensor's zero point; bias,
 // residual add and ReLU fused into the requantisation. Everything else stays

@@ -1,14 +1,23 @@
 #!/usr/bin/env bash
-# Quick start, part 1: build SyNeT-RT and run the bundled traversability model:
-# convert the ONNX file to a deploy file, inspect it, infer one image tensor
-# (written to out/score.npy) and time it.
+# Quick start, part 1: build SyNeT-RT and run the main job on the bundled
+# default: the trained demo model (models/train/) over the bundled camera
+# sequence (models/bundled/sample) -> score map -> grid -> corridor STOP ->
+# CAN frames (written as a candump log, out/can.log, for machines without a
+# CAN bus), with heat overlays in out/overlay/. Then the CAN log is read back
+# as the motor controller's decoder sees it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install_deps.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build --target synet
 m=models/bundled
-./build/synet convert $m/lort_tiny.onnx -o build/lort_tiny.synet
-./build/synet inspect build/lort_tiny.synet --summary
-./build/synet infer build/lort_tiny.synet --input image=$m/lort_tiny_input.npy --output out --threads 2
-./build/synet bench build/lort_tiny.synet --runs 20 --threads 2
+mkdir -p out
+./build/synet convert $m/synet_demo.onnx -o build/synet_demo.synet
+./build/synet run -m build/synet_demo.synet -s $m/sample/images -c $m/synet_demo.yaml --fps 10 --threads 2 \
+  --can log:out/can.log --frame-log out/frames.log --save-overlay out/overlay
+echo
+echo "per frame (out/frames.log):"
+sed 's/ capture_realtime=[^ ]* publish_realtime=[^ ]*//' out/frames.log
+echo
+echo "the CAN traffic as the controller decodes it (out/can.log):"
+./build/synet replay out/can.log | grep -v ' GRID '

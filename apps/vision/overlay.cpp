@@ -58,7 +58,8 @@ void draw_overlay(const OverlayInput& in, cv::Mat* out) {
   cv::Mat s(in.scores.rows, in.scores.cols, CV_32F, const_cast<float*>(in.scores.data));
   cv::Mat norm, u8, heat, big;
   s.convertTo(norm, CV_32F, 1.0 / (in.score_hi - in.score_lo), -in.score_lo / (in.score_hi - in.score_lo));
-  norm.convertTo(u8, CV_8U, 255.0);
+  // Reversed so that, as for the grid cells, red means blocked and blue free.
+  norm.convertTo(u8, CV_8U, -255.0, 255.0);
   cv::applyColorMap(u8, heat, cv::COLORMAP_JET);
   cv::resize(heat, big, frame.size(), 0, 0, cv::INTER_LINEAR);
   cv::addWeighted(frame, 0.6, big, 0.4, 0.0, *out);

@@ -144,7 +144,7 @@ add_test(NAME cli_demo_model_reference COMMAND sh -c
   "mkdir -p ${DEMO_DIR} && $<TARGET_FILE:synet> infer ${BUNDLED}/synet_demo.onnx --input image=${BUNDLED}/synet_demo_input.npy --output ${DEMO_DIR}/infer --threads 2 && \
    $<TARGET_FILE:npy_compare> ${DEMO_DIR}/infer/score.npy ${BUNDLED}/synet_demo_output.npy 0.99999")
 add_test(NAME cli_demo_model_sample COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/demo_model_test.sh $<TARGET_FILE:synet>
-  ${BUNDLED}/synet_demo.onnx ${BUNDLED}/sample ${DEMO_DIR}/sample 0.75 0.95)
+  ${BUNDLED}/synet_demo.onnx ${BUNDLED}/synet_demo.yaml ${BUNDLED}/sample ${BUNDLED}/calib ${DEMO_DIR}/sample 0.80 0.95)
 set_tests_properties(cli_demo_model_reference cli_demo_model_sample PROPERTIES LABELS "cli;model")
 
 # synet calibrate: the known-answer colour model (one conv) must come out of
