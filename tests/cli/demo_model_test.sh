@@ -6,7 +6,8 @@
 #   2. `synet run` with the demo's robot.yaml: GO on the clear frames 1-6, STOP (obstacle) from
 #      frame 7, where walkers enter the corridor, to the end;
 #   3. INT8: `synet calibrate` on the bundled calibration frames, then FP32 and INT8 side by
-#      side in one `synet eval`: the INT8 MaxF within 0.005 of FP32's.
+#      side in one `synet eval`: the INT8 MaxF within 0.005 of FP32's; its density,
+#      object-centric FPR and PR plots are valid 640x420 PNGs.
 # usage: demo_model_test.sh SYNET MODEL CONFIG SAMPLE_DIR CALIB_DIR WORK_DIR MIN_AUROC MIN_MAXF
 set -eu
 synet=$1 model=$2 config=$3 sample=$4 calib=$5 work=$6 min_auroc=$7 min_maxf=$8
@@ -39,8 +40,15 @@ done
 "$synet" calibrate "$model" --images "$calib" --holdout 0 -o "$work/demo_int8.synet" > "$work/calibrate.txt" 2>&1
 cat "$work/calibrate.txt"
 "$synet" eval -m "$model" -m "$work/demo_int8.synet" --images "$sample/images" --masks "$sample/masks" \
-  --json "$work/both.json" > "$work/both.txt"
+  --objects "$sample/objects" --json "$work/both.json" --density "$work/density.png" --fpr-plot "$work/fpr.png" \
+  --pr-curve "$work/pr.png" > "$work/both.txt"
 cat "$work/both.txt"
+# The pictures are valid PNGs of the plot size (640x420): the signature, then IHDR's width and height.
+png_size() { od -An -tu1 -N24 "$1" | tr -s ' \n' ' ' | awk '{ if ($1 != 137 || $2 != 80 || $3 != 78 || $4 != 71) print "bad"; else printf "%dx%d\n", (($17 * 256 + $18) * 256 + $19) * 256 + $20, (($21 * 256 + $22) * 256 + $23) * 256 + $24 }'; }
+for f in density fpr pr; do
+  got=$(png_size "$work/$f.png")
+  [ "$got" = "640x420" ] || { echo "FAIL: $f.png is '$got', want a 640x420 PNG"; exit 1; }
+done
 fp32=$(sed -n 's/.*"maxf":\([-0-9.e]*\).*"maxf":.*/\1/p' "$work/both.json")
 int8=$(sed -n 's/.*"maxf":.*"maxf":\([-0-9.e]*\).*/\1/p' "$work/both.json")
 echo "MaxF FP32 $fp32, INT8 $int8"
