@@ -75,6 +75,51 @@ Graph chain_graph() {
   return g;
 }
 
+// An INT8 island: QuantizeLinear -> QConv (residual, ReLU clamp) -> DequantizeLinear.
+Graph int8_island_graph() {
+  Graph g;
+  const int32_t x = g.add_tensor("x", DType::kFloat32, Shape{1, 2, 3, 3}, TensorKind::kInput);
+  const float scale_v = 0.05f;
+  const uint8_t zp_v = 128;
+  const int32_t s = g.add_constant("x_scale", DType::kFloat32, Shape{}, &scale_v);
+  const int32_t z = g.add_constant("x_zero_point", DType::kUint8, Shape{}, &zp_v);
+  const int32_t xq = g.add_tensor("x_u8", DType::kUint8, Shape{1, 2, 3, 3}, TensorKind::kIntermediate);
+  std::vector<int8_t> w(2 * 2 * 3 * 3, 3);
+  const int32_t wt = g.add_constant("w", DType::kInt8, Shape{2, 2, 3, 3}, w.data());
+  const float rs_v[2] = {0.01f, 0.02f}, rb_v[2] = {1.f, -2.f};
+  const int32_t rs = g.add_constant("requant_scale", DType::kFloat32, Shape{2}, rs_v);
+  const int32_t rb = g.add_constant("requant_bias", DType::kFloat32, Shape{2}, rb_v);
+  const int32_t yq = g.add_tensor("y_u8", DType::kUint8, Shape{1, 2, 3, 3}, TensorKind::kIntermediate);
+  const int32_t y = g.add_tensor("y", DType::kFloat32, Shape{1, 2, 3, 3}, TensorKind::kIntermediate);
+  Node q;
+  q.name = "quantize";
+  q.op = OpType::kQuantizeLinear;
+  q.inputs = {x, s, z};
+  q.outputs = {xq};
+  g.nodes.push_back(q);
+  Node c;
+  c.name = "qconv";
+  c.op = OpType::kQConv;
+  c.inputs = {xq, wt, rs, rb, xq};
+  c.outputs = {yq};
+  c.set_attr_ints("pads", {1, 1, 1, 1});
+  c.set_attr_int("x_zero_point", 128);
+  c.set_attr_int("y_zero_point", 10);
+  c.set_attr_int("y_min", 10);
+  c.set_attr_int("residual_zero_point", 128);
+  c.set_attr_float("residual_scale", 0.5f);
+  g.nodes.push_back(c);
+  Node d;
+  d.name = "dequantize";
+  d.op = OpType::kDequantizeLinear;
+  d.inputs = {yq, s, z};
+  d.outputs = {y};
+  g.nodes.push_back(d);
+  g.inputs = {x};
+  g.outputs = {y};
+  return g;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -87,6 +132,7 @@ int main(int argc, char** argv) {
       {"conv_reshape.synet", conv_reshape_graph()},
       {"passthrough.synet", passthrough_graph()},
       {"chain.synet", chain_graph()},
+      {"int8_island.synet", int8_island_graph()},
   };
   for (const auto& [name, graph] : seeds) {
     const Status st = write_deploy_file(graph, dir + "/" + name);
