@@ -26,7 +26,11 @@ echo "AUROC $auroc (bar $min_auroc), MaxF $maxf (bar $min_maxf)"
 awk -v a="$auroc" -v b="$min_auroc" 'BEGIN { exit !(a != "" && a + 0 >= b + 0) }' || { echo "FAIL: AUROC below the bar"; exit 1; }
 awk -v a="$maxf" -v b="$min_maxf" 'BEGIN { exit !(a != "" && a + 0 >= b + 0) }' || { echo "FAIL: MaxF below the bar"; exit 1; }
 
-"$synet" run -m "$model" -s "$sample/images" -c "$config" --can stdout --fps 0 --no-status --threads 2 > "$work/run.txt"
+# The frame budget is the robot's (100 ms); sanitizer builds run the model several times slower,
+# and a deadline STOP there would hide what this checks, so the test gives it 10 s.
+sed 's/frame_budget_ms: *[0-9.]*/frame_budget_ms: 10000/' "$config" > "$work/config.yaml"
+grep -q 'frame_budget_ms: 10000' "$work/config.yaml" || { echo "FAIL: no frame_budget_ms in $config"; exit 1; }
+"$synet" run -m "$model" -s "$sample/images" -c "$work/config.yaml" --can stdout --fps 0 --no-status --threads 2 > "$work/run.txt"
 cat "$work/run.txt"
 frames=$(grep -c '^frame ' "$work/run.txt")
 [ "$frames" -eq 12 ] || { echo "FAIL: $frames frames, want 12"; exit 1; }
