@@ -29,7 +29,7 @@ set +e
 "$build/tests/fuzz/fuzz_deploy_loader" \
   -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 -max_len=8192 \
   -dict="$root/tests/fuzz/deploy.dict" -artifact_prefix="$artifacts/" \
-  -print_final_stats=1 "$corpus" "$seeds"
+  -print_final_stats=1 "$corpus" "$seeds" "$root/tests/fuzz/regressions"
 rc=$?
 set -e
 if [[ $rc -ne 0 ]]; then

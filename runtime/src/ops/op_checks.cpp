@@ -50,8 +50,10 @@ Status check_shape(const NodeView& v, const Shape& s, std::string_view what) {
   for (int d = 0; d < s.rank; ++d) {
     if (s[d] < 0) return InvalidModel(cat(v.where(), what, " has negative dimension ", s[d], " at axis ", d));
     if (s[d] > kMaxElems) return InvalidModel(cat(v.where(), what, " dimension ", d, " = ", s[d], " is too large"));
-    n *= s[d] == 0 ? 1 : s[d];
-    if (n > kMaxElems) return InvalidModel(cat(v.where(), what, " shape ", s.to_string(), " is too large"));
+    // Checked before multiplying: two dimensions under the limit can overflow int64 together.
+    const int64_t dim = s[d] == 0 ? 1 : s[d];
+    if (n > kMaxElems / dim) return InvalidModel(cat(v.where(), what, " shape ", s.to_string(), " is too large"));
+    n *= dim;
   }
   return {};
 }
