@@ -17,6 +17,7 @@
 
 #include "common/qgemm.h"
 #include "kernel_test_util.h"
+#include "qkernel_variants.h"
 #include "ref/qgemm_ref.h"
 #include "thread_pool.h"
 
@@ -25,24 +26,8 @@ namespace {
 
 using namespace test;  // NOLINT(google-build-using-namespace)
 
-// One micro-kernel to test: a set and whether its dot-product sub-feature is used.
-struct Variant {
-  IsaLevel isa;
-  bool allow_dot;
-  std::string name;
-};
-
-std::vector<Variant> variants() {
-  std::vector<Variant> out;
-  for (IsaLevel isa : runnable_isas(true))
-    for (bool dot : {true, false}) {
-      const QgemmUkernel& uk = qgemm_ukernel(isa, &cpu_features(), dot);
-      bool seen = false;
-      for (const Variant& v : out) seen = seen || v.name == uk.name;
-      if (!seen) out.push_back({isa, dot, uk.name});
-    }
-  return out;
-}
+using Variant = QVariant;
+const auto variants = qkernel_variants;
 
 struct Problem {
   int64_t m = 1, n = 1, k = 1;

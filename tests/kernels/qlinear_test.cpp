@@ -14,6 +14,7 @@
 
 #include "common/qlinear.h"
 #include "kernel_test_util.h"
+#include "qkernel_variants.h"
 #include "ref/qgemm_ref.h"
 #include "thread_pool.h"
 
@@ -22,23 +23,8 @@ namespace {
 
 using namespace test;  // NOLINT(google-build-using-namespace)
 
-struct Variant {
-  IsaLevel isa;
-  bool allow_dot;
-  std::string name;
-};
-
-std::vector<Variant> variants() {
-  std::vector<Variant> out;
-  for (IsaLevel isa : runnable_isas(true))
-    for (bool dot : {true, false}) {
-      const std::string name = qgemm_ukernel(isa, &cpu_features(), dot).name;
-      bool seen = false;
-      for (const Variant& v : out) seen = seen || v.name == name;
-      if (!seen) out.push_back({isa, dot, name});
-    }
-  return out;
-}
+using Variant = QVariant;
+const auto variants = qkernel_variants;
 
 struct Problem {
   int64_t t = 1, f = 1, k = 1;
