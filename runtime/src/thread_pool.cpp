@@ -7,7 +7,7 @@ namespace synet {
 
 ThreadPool::ThreadPool(int num_threads) : num_threads_(std::max(1, num_threads)) {
   workers_.reserve(static_cast<size_t>(num_threads_ - 1));
-  for (int i = 1; i < num_threads_; ++i) workers_.emplace_back([this, i] { worker_loop(i); });
+  for (int i = 1; i < num_threads_; ++i) workers_.emplace_back([this] { worker_loop(); });
 }
 
 ThreadPool::~ThreadPool() {
@@ -46,7 +46,29 @@ inline void chunk(int64_t n, int t, int T, int64_t* b, int64_t* e) {
   *b = n * t / T;
   *e = n * (t + 1) / T;
 }
+
+constexpr uint64_t kChunkMask = 0xFFFFFFFFu;
 }  // namespace
+
+void ThreadPool::run_chunks(uint32_t gen) {
+  const uint64_t mine = static_cast<uint64_t>(gen) << 32;
+  uint64_t s = state_.load(std::memory_order_acquire);
+  for (;;) {
+    if ((s & ~kChunkMask) != mine || static_cast<int>(s & kChunkMask) >= num_threads_) return;
+    if (!state_.compare_exchange_weak(s, s + 1, std::memory_order_acq_rel, std::memory_order_acquire)) continue;
+    // Chunk c is ours: the job cannot complete (nor job_ change) before we count it finished.
+    const int c = static_cast<int>(s & kChunkMask);
+    int64_t b, e;
+    chunk(job_n_, c, num_threads_, &b, &e);
+    if (e > b) (*job_)(b, e);
+    if (finished_.fetch_add(1, std::memory_order_acq_rel) + 1 == num_threads_) {
+      // The lock orders this notify after a caller that is about to wait.
+      std::lock_guard<std::mutex> lock(mu_);
+      done_.notify_one();
+    }
+    s = state_.load(std::memory_order_acquire);
+  }
+}
 
 void ThreadPool::parallel_for(int64_t n, FunctionRef<void(int64_t, int64_t)> fn) {
   if (n <= 0) return;
@@ -57,19 +79,16 @@ void ThreadPool::parallel_for(int64_t n, FunctionRef<void(int64_t, int64_t)> fn)
   }
   job_ = &fn;
   job_n_ = n;
-  pending_.store(num_threads_ - 1, std::memory_order_relaxed);
+  finished_.store(0, std::memory_order_relaxed);
+  const uint32_t gen = static_cast<uint32_t>(state_.load(std::memory_order_relaxed) >> 32) + 1;
   {
-    // Under the lock so a worker about to sleep cannot miss the bump.
+    // Under the lock so a worker about to sleep cannot miss the new job.
     std::lock_guard<std::mutex> lock(mu_);
-    generation_.fetch_add(1, std::memory_order_release);
+    state_.store(static_cast<uint64_t>(gen) << 32, std::memory_order_release);
   }
   wake_.notify_all();
-  // The caller takes chunk 0; worker i takes chunk i. Chunks are fixed by
-  // index, so the partition does not depend on scheduling.
-  int64_t b, e;
-  chunk(n, 0, num_threads_, &b, &e);
-  if (e > b) fn(b, e);
-  auto all_done = [this] { return pending_.load(std::memory_order_acquire) == 0; };
+  run_chunks(gen);  // the caller works too, from chunk 0
+  auto all_done = [this] { return finished_.load(std::memory_order_acquire) == num_threads_; };
   if (!spin_until(all_done)) {
     std::unique_lock<std::mutex> lock(mu_);
     done_.wait(lock, all_done);
@@ -77,26 +96,17 @@ void ThreadPool::parallel_for(int64_t n, FunctionRef<void(int64_t, int64_t)> fn)
   job_ = nullptr;
 }
 
-void ThreadPool::worker_loop(int index) {
-  uint64_t seen = 0;
+void ThreadPool::worker_loop() {
+  uint32_t seen = 0;
   for (;;) {
-    auto has_job = [&] { return generation_.load(std::memory_order_acquire) != seen; };
+    auto has_job = [&] { return static_cast<uint32_t>(state_.load(std::memory_order_acquire) >> 32) != seen; };
     if (!spin_until(has_job)) {
       std::unique_lock<std::mutex> lock(mu_);
       wake_.wait(lock, [&] { return stop_ || has_job(); });
       if (stop_) return;
     }
-    seen = generation_.load(std::memory_order_acquire);
-    FunctionRef<void(int64_t, int64_t)>* job = job_;
-    const int64_t n = job_n_;
-    int64_t b, e;
-    chunk(n, index, num_threads_, &b, &e);
-    if (e > b) (*job)(b, e);
-    if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
-      // The lock orders this notify after a caller that is about to wait.
-      std::lock_guard<std::mutex> lock(mu_);
-      done_.notify_one();
-    }
+    seen = static_cast<uint32_t>(state_.load(std::memory_order_acquire) >> 32);
+    run_chunks(seen);
   }
 }
 
