@@ -89,6 +89,25 @@ inline VecF vmax_nan(VecF a, VecF b) {
   const __mmask16 a_ok = _mm512_cmp_ps_mask(a.v, a.v, _CMP_ORD_Q);
   return {_mm512_mask_max_ps(a.v, a_ok, a.v, b.v)};  // maxps returns b when either is NaN
 }
+// 8-bit levels (QuantizeLinear / DequantizeLinear): store_levels_n writes
+// the first n lanes, integral values already clamped to the type's range, as
+// bytes; load_levels_n reads n bytes as floats, 0 elsewhere. Neither touches
+// memory past n. nan_to_zero: 0 in the lanes where a is NaN.
+inline VecF nan_to_zero(VecF a) { return {_mm512_maskz_mov_ps(_mm512_cmp_ps_mask(a.v, a.v, _CMP_ORD_Q), a.v)}; }
+inline void store_levels_n(VecF a, uint8_t* p, int n) {
+  _mm512_mask_cvtusepi32_storeu_epi8(p, static_cast<__mmask16>((1u << n) - 1u), _mm512_cvtps_epi32(a.v));
+}
+inline void store_levels_n(VecF a, int8_t* p, int n) {
+  _mm512_mask_cvtsepi32_storeu_epi8(p, static_cast<__mmask16>((1u << n) - 1u), _mm512_cvtps_epi32(a.v));
+}
+inline VecF load_levels_n(const uint8_t* p, int n) {
+  const __m128i b = _mm_maskz_loadu_epi8(static_cast<__mmask16>((1u << n) - 1u), p);
+  return {_mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(b))};
+}
+inline VecF load_levels_n(const int8_t* p, int n) {
+  const __m128i b = _mm_maskz_loadu_epi8(static_cast<__mmask16>((1u << n) - 1u), p);
+  return {_mm512_cvtepi32_ps(_mm512_cvtepi8_epi32(b))};
+}
 
 #elif defined(SYNET_VEC_AVX2)
 struct VecF {
@@ -144,6 +163,44 @@ inline VecF load_even(const float* p) {
 inline VecF vmax_nan(VecF a, VecF b) {
   return {_mm256_blendv_ps(_mm256_max_ps(a.v, b.v), a.v, _mm256_cmp_ps(a.v, a.v, _CMP_UNORD_Q))};
 }
+// 8-bit levels: see the AVX-512 versions. Partial vectors go through a
+// stack buffer (AVX2 has no byte-masked load or store).
+inline VecF nan_to_zero(VecF a) { return {_mm256_and_ps(a.v, _mm256_cmp_ps(a.v, a.v, _CMP_ORD_Q))}; }
+inline __m128i levels_to_i16(VecF a) {  // the 8 lanes as int16, in order
+  const __m256i i = _mm256_cvtps_epi32(a.v);
+  return _mm_packs_epi32(_mm256_castsi256_si128(i), _mm256_extracti128_si256(i, 1));
+}
+template <class Q>
+inline void store_level_bytes(__m128i b, Q* p, int n) {
+  if (n == 8) {
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(p), b);
+    return;
+  }
+  alignas(16) Q t[16];
+  _mm_store_si128(reinterpret_cast<__m128i*>(t), b);
+  std::memcpy(p, t, static_cast<size_t>(n));
+}
+inline void store_levels_n(VecF a, uint8_t* p, int n) {
+  const __m128i w = levels_to_i16(a);
+  store_level_bytes(_mm_packus_epi16(w, w), p, n);
+}
+inline void store_levels_n(VecF a, int8_t* p, int n) {
+  const __m128i w = levels_to_i16(a);
+  store_level_bytes(_mm_packs_epi16(w, w), p, n);
+}
+template <class Q>
+inline __m128i load_level_bytes(const Q* p, int n) {
+  if (n == 8) return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p));
+  alignas(16) Q t[16] = {};
+  std::memcpy(t, p, static_cast<size_t>(n));
+  return _mm_load_si128(reinterpret_cast<const __m128i*>(t));
+}
+inline VecF load_levels_n(const uint8_t* p, int n) {
+  return {_mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(load_level_bytes(p, n)))};
+}
+inline VecF load_levels_n(const int8_t* p, int n) {
+  return {_mm256_cvtepi32_ps(_mm256_cvtepi8_epi32(load_level_bytes(p, n)))};
+}
 
 #elif defined(SYNET_VEC_NEON)
 struct VecF {
@@ -188,6 +245,34 @@ inline VecF load_even(const float* p) {
   return {vcombine_f32(vget_low_f32(vuzp1q_f32(a, a)), vget_low_f32(vuzp2q_f32(b, b)))};
 }
 inline VecF vmax_nan(VecF a, VecF b) { return {vmaxq_f32(a.v, b.v)}; }  // FMAX propagates NaN
+// 8-bit levels: see the AVX-512 versions; through a stack buffer.
+inline VecF nan_to_zero(VecF a) {
+  return {vreinterpretq_f32_u32(vandq_u32(vceqq_f32(a.v, a.v), vreinterpretq_u32_f32(a.v)))};
+}
+inline int16x8_t levels_to_i16(VecF a) {
+  const int16x4_t h = vqmovn_s32(vcvtnq_s32_f32(a.v));
+  return vcombine_s16(h, h);
+}
+inline void store_levels_n(VecF a, uint8_t* p, int n) {
+  uint8_t t[8];
+  vst1_u8(t, vqmovun_s16(levels_to_i16(a)));
+  std::memcpy(p, t, static_cast<size_t>(n));
+}
+inline void store_levels_n(VecF a, int8_t* p, int n) {
+  int8_t t[8];
+  vst1_s8(t, vqmovn_s16(levels_to_i16(a)));
+  std::memcpy(p, t, static_cast<size_t>(n));
+}
+inline VecF load_levels_n(const uint8_t* p, int n) {
+  uint8_t t[8] = {};
+  std::memcpy(t, p, static_cast<size_t>(n));
+  return {vcvtq_f32_u32(vmovl_u16(vget_low_u16(vmovl_u8(vld1_u8(t)))))};
+}
+inline VecF load_levels_n(const int8_t* p, int n) {
+  int8_t t[8] = {};
+  std::memcpy(t, p, static_cast<size_t>(n));
+  return {vcvtq_f32_s32(vmovl_s16(vget_low_s16(vmovl_s8(vld1_s8(t)))))};
+}
 
 #else
 struct VecF {
@@ -225,6 +310,16 @@ inline VecF select_lt(VecF a, VecF b, VecF x, VecF y) { return {a.v < b.v ? x.v 
 inline VecF gather(const float* base, const int32_t* idx) { return {base[idx[0]]}; }
 inline VecF load_even(const float* p) { return {p[0]}; }
 inline VecF vmax_nan(VecF a, VecF b) { return {a.v != a.v || b.v != b.v ? a.v + b.v : (b.v > a.v ? b.v : a.v)}; }
+// 8-bit levels: see the AVX-512 versions.
+inline VecF nan_to_zero(VecF a) { return {a.v != a.v ? 0.f : a.v}; }
+inline void store_levels_n(VecF a, uint8_t* p, int n) {
+  if (n > 0) *p = static_cast<uint8_t>(a.v);
+}
+inline void store_levels_n(VecF a, int8_t* p, int n) {
+  if (n > 0) *p = static_cast<int8_t>(a.v);
+}
+inline VecF load_levels_n(const uint8_t* p, int n) { return {n > 0 ? static_cast<float>(*p) : 0.f}; }
+inline VecF load_levels_n(const int8_t* p, int n) { return {n > 0 ? static_cast<float>(*p) : 0.f}; }
 #endif
 
 // e^x, clamped to [-87.3, 88.7] (so the result stays a normal float; below

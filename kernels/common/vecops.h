@@ -1,5 +1,6 @@
 // Vectorised FP32 kernels for the memory-bound ops: LayerNorm, Softmax, GELU,
-// unary activations, Clip, binary elementwise, pooling and Resize.
+// unary activations, Clip, binary elementwise, pooling, Resize and the
+// QuantizeLinear / DequantizeLinear edges of INT8 islands.
 //
 // Each kernel set (kernels/<isa>/vecops_<isa>.cpp) compiles
 // vecops_impl.h / vecops_spatial_impl.h once with its own flags and exports a
@@ -12,7 +13,7 @@
 //  - exact: binary Add/Sub/Mul/Div, Relu, Neg, Clip, HardSigmoid, HardSwish,
 //    MaxPool, AveragePool (except windows >= 8 columns wide with < 16
 //    outputs per row, summed along the window: ~1e-7 relative), Resize
-//    (nearest and linear). These do the
+//    (nearest and linear), QuantizeLinear, DequantizeLinear. These do the
 //    reference's float operations in the reference's order, lane by lane.
 //    The x86 files are built with -ffp-contract=off (CMakeLists.txt) because
 //    the x86-64 reference has no FMA to contract into; on aarch64 both the
@@ -67,6 +68,11 @@ struct VecOps {
                        int64_t n) = nullptr;
   void (*resize_vlerp)(const float* top, const float* bot, float ly, float* dst, int64_t n) = nullptr;
   void (*resize_gather)(const float* s, const int32_t* c0, float* dst, int64_t n) = nullptr;
+  // QuantizeLinear / DequantizeLinear over [0, n), per tensor (ref/quantize_ref.h).
+  void (*quantize_u8)(const float* x, uint8_t* q, int64_t n, float scale, int32_t zero_point) = nullptr;
+  void (*quantize_s8)(const float* x, int8_t* q, int64_t n, float scale, int32_t zero_point) = nullptr;
+  void (*dequantize_u8)(const uint8_t* q, float* x, int64_t n, float scale, int32_t zero_point) = nullptr;
+  void (*dequantize_s8)(const int8_t* q, float* x, int64_t n, float scale, int32_t zero_point) = nullptr;
 };
 
 // The table for `isa`: nullptr for kScalar (the reference kernels), the

@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include "common/vec.h"
 #include "common/vec_math.h"
@@ -186,6 +187,28 @@ void unary_impl(ref::UnaryOp op, const ref::UnaryParams& p, const float* x, floa
 void clip_impl(const float* x, float* y, int64_t n, float lo, float hi) {
   const VecF l = VecF::set1(lo), h = VecF::set1(hi);
   map_vec(x, y, n, [=](VecF v) { return vmin(h, vmax(l, v)); });
+}
+
+// QuantizeLinear: q = clamp(nearbyint(x / scale) + zp, lo, hi), NaN -> zp;
+// the reference's float operations in its order (ref/quantize_ref.cpp).
+template <class Q>
+void quantize_impl(const float* x, Q* q, int64_t n, float scale, int32_t zp) {
+  constexpr float lo = std::is_signed_v<Q> ? -128.f : 0.f, hi = std::is_signed_v<Q> ? 127.f : 255.f;
+  const VecF s = VecF::set1(scale), z = VecF::set1(static_cast<float>(zp)), l = VecF::set1(lo), h = VecF::set1(hi);
+  auto level = [=](VecF v) { return vmin(h, vmax(l, round_nearest(nan_to_zero(v / s)) + z)); };
+  int64_t i = 0;
+  for (; i + kL <= n; i += kL) store_levels_n(level(VecF::load(x + i)), q + i, kL);
+  if (i < n) store_levels_n(level(VecF::load_n(x + i, tail_of(n, i))), q + i, tail_of(n, i));
+}
+
+// DequantizeLinear: x = (q - zp) * scale. q - zp is computed in float, which
+// is exact for 8-bit levels, so it equals the reference's int32 difference.
+template <class Q>
+void dequantize_impl(const Q* q, float* x, int64_t n, float scale, int32_t zp) {
+  const VecF s = VecF::set1(scale), z = VecF::set1(static_cast<float>(zp));
+  int64_t i = 0;
+  for (; i + kL <= n; i += kL) ((load_levels_n(q + i, kL) - z) * s).store(x + i);
+  if (i < n) ((load_levels_n(q + i, tail_of(n, i)) - z) * s).store_n(x + i, tail_of(n, i));
 }
 
 template <class F>

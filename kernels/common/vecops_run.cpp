@@ -71,6 +71,23 @@ void clip_f32_vec(const VecOps& k, const float* x, float* y, int64_t n, float lo
   split_flat(pool, n, kCheapGrain, [&](int64_t o, int64_t c) { k.clip(x + o, y + o, c, lo, hi); });
 }
 
+void quantize_u8_vec(const VecOps& k, const float* x, uint8_t* q, int64_t n, float scale, int32_t zero_point,
+                     ThreadPool* pool) {
+  split_flat(pool, n, kCheapGrain, [&](int64_t o, int64_t c) { k.quantize_u8(x + o, q + o, c, scale, zero_point); });
+}
+void quantize_s8_vec(const VecOps& k, const float* x, int8_t* q, int64_t n, float scale, int32_t zero_point,
+                     ThreadPool* pool) {
+  split_flat(pool, n, kCheapGrain, [&](int64_t o, int64_t c) { k.quantize_s8(x + o, q + o, c, scale, zero_point); });
+}
+void dequantize_u8_vec(const VecOps& k, const uint8_t* q, float* x, int64_t n, float scale, int32_t zero_point,
+                       ThreadPool* pool) {
+  split_flat(pool, n, kCheapGrain, [&](int64_t o, int64_t c) { k.dequantize_u8(q + o, x + o, c, scale, zero_point); });
+}
+void dequantize_s8_vec(const VecOps& k, const int8_t* q, float* x, int64_t n, float scale, int32_t zero_point,
+                       ThreadPool* pool) {
+  split_flat(pool, n, kCheapGrain, [&](int64_t o, int64_t c) { k.dequantize_s8(q + o, x + o, c, scale, zero_point); });
+}
+
 void binary_f32_vec(const VecOps& k, ref::BinaryOp op, const ref::BroadcastPlan& plan, const float* a,
                     const float* b, float* y, ThreadPool* pool) {
   // broadcast_for_each already splits by rows (and long rows into chunks)

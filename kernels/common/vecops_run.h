@@ -32,6 +32,15 @@ void gelu_f32_vec(const VecOps& k, const float* x, float* y, int64_t n, ThreadPo
 void unary_f32_vec(const VecOps& k, ref::UnaryOp op, const ref::UnaryParams& p, const float* x, float* y,
                    int64_t n, ThreadPool* pool);
 void clip_f32_vec(const VecOps& k, const float* x, float* y, int64_t n, float lo, float hi, ThreadPool* pool);
+// Per-tensor QuantizeLinear / DequantizeLinear (ref/quantize_ref.h).
+void quantize_u8_vec(const VecOps& k, const float* x, uint8_t* q, int64_t n, float scale, int32_t zero_point,
+                     ThreadPool* pool);
+void quantize_s8_vec(const VecOps& k, const float* x, int8_t* q, int64_t n, float scale, int32_t zero_point,
+                     ThreadPool* pool);
+void dequantize_u8_vec(const VecOps& k, const uint8_t* q, float* x, int64_t n, float scale, int32_t zero_point,
+                       ThreadPool* pool);
+void dequantize_s8_vec(const VecOps& k, const int8_t* q, float* x, int64_t n, float scale, int32_t zero_point,
+                       ThreadPool* pool);
 // op must satisfy binary_vectorised(op); float32 operands laid out by `plan`
 // (ref/broadcast_ref.h). `y` may alias `a` when a has the output's shape.
 void binary_f32_vec(const VecOps& k, ref::BinaryOp op, const ref::BroadcastPlan& plan, const float* a,

@@ -37,6 +37,10 @@ inline VecOps make_vec_ops(const char* isa) {
   t.resize_hlerp = resize_hlerp_impl;
   t.resize_vlerp = resize_vlerp_impl;
   t.resize_gather = resize_gather_impl;
+  t.quantize_u8 = quantize_impl<uint8_t>;
+  t.quantize_s8 = quantize_impl<int8_t>;
+  t.dequantize_u8 = dequantize_impl<uint8_t>;
+  t.dequantize_s8 = dequantize_impl<int8_t>;
   return t;
 }
 

@@ -2,6 +2,10 @@
 // islands. The scale and zero point must be constants (the importer folds
 // them); the zero point's dtype picks uint8 or int8, uint8 when absent.
 #include <cmath>
+#include <string>
+
+#include "common/vecops.h"
+#include "common/vecops_run.h"
 
 #include "ops/tensor/tensor_common.h"
 #include "ops/tensor/tensor_defs.h"
@@ -68,21 +72,38 @@ Status infer_dequantize(const NodeView& v) {
   return {};
 }
 
+// The reference kernels for kScalar, the kernel set's VecOps otherwise (the
+// same bytes: tests/kernels/quantize_vec_test.cpp).
 class QuantizeKernel final : public Kernel {
  public:
-  QuantizeKernel(QuantSpec q, bool dequantize) : q_(q), dequantize_(dequantize) {}
-  const char* name() const override { return dequantize_ ? "dequantize_ref" : "quantize_ref"; }
+  QuantizeKernel(QuantSpec q, bool dequantize, const VecOps* vec) : q_(q), dequantize_(dequantize), vec_(vec) {
+    name_ = std::string(dequantize ? "dequantize_" : "quantize_") + (q.qtype == DType::kUint8 ? "u8" : "s8") +
+            (vec ? std::string("__") + vec->isa : std::string("_ref"));
+  }
+  const char* name() const override { return name_.c_str(); }
   Status run(const KernelArgs& a) override {
     const int64_t n = a.outputs[0].numel();
+    const bool u8 = q_.qtype == DType::kUint8;
+    const float s = q_.scale;
+    const int32_t z = q_.zero_point;
     if (dequantize_) {
-      if (q_.qtype == DType::kUint8)
-        dequantize_u8_ref(a.inputs[0].as<const uint8_t>(), a.outputs[0].as<float>(), n, q_.scale, q_.zero_point, a.pool);
-      else
-        dequantize_s8_ref(a.inputs[0].as<const int8_t>(), a.outputs[0].as<float>(), n, q_.scale, q_.zero_point, a.pool);
-    } else if (q_.qtype == DType::kUint8) {
-      quantize_u8_ref(a.inputs[0].as<const float>(), a.outputs[0].as<uint8_t>(), n, q_.scale, q_.zero_point, a.pool);
+      float* y = a.outputs[0].as<float>();
+      if (u8) {
+        const auto* x = a.inputs[0].as<const uint8_t>();
+        vec_ ? dequantize_u8_vec(*vec_, x, y, n, s, z, a.pool) : dequantize_u8_ref(x, y, n, s, z, a.pool);
+      } else {
+        const auto* x = a.inputs[0].as<const int8_t>();
+        vec_ ? dequantize_s8_vec(*vec_, x, y, n, s, z, a.pool) : dequantize_s8_ref(x, y, n, s, z, a.pool);
+      }
+      return {};
+    }
+    const float* x = a.inputs[0].as<const float>();
+    if (u8) {
+      auto* y = a.outputs[0].as<uint8_t>();
+      vec_ ? quantize_u8_vec(*vec_, x, y, n, s, z, a.pool) : quantize_u8_ref(x, y, n, s, z, a.pool);
     } else {
-      quantize_s8_ref(a.inputs[0].as<const float>(), a.outputs[0].as<int8_t>(), n, q_.scale, q_.zero_point, a.pool);
+      auto* y = a.outputs[0].as<int8_t>();
+      vec_ ? quantize_s8_vec(*vec_, x, y, n, s, z, a.pool) : quantize_s8_ref(x, y, n, s, z, a.pool);
     }
     return {};
   }
@@ -90,18 +111,20 @@ class QuantizeKernel final : public Kernel {
  private:
   QuantSpec q_;
   bool dequantize_;
+  const VecOps* vec_;
+  std::string name_;
 };
 
-Expected<std::unique_ptr<Kernel>> create_quantize(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> create_quantize(const NodeView& v, const KernelConfig& config) {
   SYNET_RETURN_IF_ERROR(revalidate(v, infer_quantize));
   SYNET_ASSIGN_OR_RETURN(QuantSpec q, quant_spec(v));
-  return make_kernel<QuantizeKernel>(q, false);
+  return make_kernel<QuantizeKernel>(q, false, vec_ops(config.isa));
 }
 
-Expected<std::unique_ptr<Kernel>> create_dequantize(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> create_dequantize(const NodeView& v, const KernelConfig& config) {
   SYNET_RETURN_IF_ERROR(revalidate(v, infer_dequantize));
   SYNET_ASSIGN_OR_RETURN(QuantSpec q, quant_spec(v));
-  return make_kernel<QuantizeKernel>(q, true);
+  return make_kernel<QuantizeKernel>(q, true, vec_ops(config.isa));
 }
 
 }  // namespace
