@@ -13,12 +13,12 @@
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "bench_stats.h"
 #include "cli.h"
 #include "commands.h"
 #include "frame_source.h"
+#include "mask_scoring.h"
 #include "model_source.h"
 #include "plots.h"
 #include "preprocess.h"
@@ -43,31 +43,11 @@ struct ModelEval {
   int images = 0;
 };
 
-// The mask for an image: same stem, any of the usual extensions.
-std::string find_mask(const std::string& dir, const fs::path& image) {
-  for (const char* ext : {".png", ".bmp", ".tif", ".tiff", ".pgm"}) {
-    const fs::path p = fs::path(dir) / (image.stem().string() + ext);
-    if (fs::exists(p)) return p.string();
-  }
-  return {};
-}
-
 Status score_image(ModelEval& m, const cv::Mat& img, cv::Mat* scores_full) {
   app::FrameMapping map;
   SYNET_RETURN_IF_ERROR(m.pre->run(img, m.in.data<float>(), &map));
   SYNET_RETURN_IF_ERROR(m.session->run());
-  m.mapper->compute(m.out.data<float>());
-  cv::Mat small(m.mapper->rows(), m.mapper->cols(), CV_32F, const_cast<float*>(m.mapper->map()));
-  if (m.pre->spec().letterbox) {
-    // Crop the part of the map that covers the image, then stretch it.
-    const double fx = static_cast<double>(m.mapper->cols()) / m.pre->spec().width;
-    const double fy = static_cast<double>(m.mapper->rows()) / m.pre->spec().height;
-    const int x0 = static_cast<int>(std::lround(-map.ox / map.sx * fx)), y0 = static_cast<int>(std::lround(-map.oy / map.sy * fy));
-    const int w = std::max(1, m.mapper->cols() - 2 * x0), h = std::max(1, m.mapper->rows() - 2 * y0);
-    small = small(cv::Rect(std::max(0, x0), std::max(0, y0), std::min(w, m.mapper->cols()), std::min(h, m.mapper->rows())));
-  }
-  cv::resize(small, *scores_full, img.size(), 0, 0, cv::INTER_LINEAR);
-  return {};
+  return full_resolution_scores(m.pre->spec(), map, *m.mapper, m.out.data<float>(), img.size(), scores_full);
 }
 
 std::string fmt(double v) {
