@@ -1,14 +1,12 @@
 #include "fma_peak.h"
 
-#include <algorithm>
-#include <atomic>
-#include <chrono>
-#include <thread>
-#include <vector>
+#include <cstdint>
 
 #if defined(__x86_64__)
 #include <immintrin.h>
 #endif
+
+#include "peak_loop.h"
 
 namespace synet::bench {
 
@@ -61,7 +59,7 @@ double run_scalar(int64_t iters) {
 
 struct Loop {
   const char* isa;
-  double (*fn)(int64_t);
+  PeakLoopFn fn;
   int lanes;
 };
 
@@ -73,60 +71,18 @@ Loop pick_loop() {
   return {"scalar", run_scalar, 1};
 }
 
-std::atomic<double> g_sink{0};
-
-// GFLOP/s summed over `threads` threads running the loop at once.
-double measure(const Loop& loop, int threads, double seconds) {
-  using clock = std::chrono::steady_clock;
-  // Calibrate the iteration count on one thread.
-  int64_t iters = 1 << 16;
-  for (;;) {
-    const auto t0 = clock::now();
-    g_sink = g_sink + loop.fn(iters);
-    const double dt = std::chrono::duration<double>(clock::now() - t0).count();
-    if (dt > seconds / 4) {
-      iters = static_cast<int64_t>(static_cast<double>(iters) * seconds / dt);
-      break;
-    }
-    iters *= 2;
-  }
-  std::vector<double> gf(static_cast<size_t>(threads));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      const auto t0 = clock::now();
-      g_sink = g_sink + loop.fn(iters);
-      const double dt = std::chrono::duration<double>(clock::now() - t0).count();
-      gf[static_cast<size_t>(t)] = static_cast<double>(iters) * kChains * loop.lanes * 2 / dt * 1e-9;
-    });
-  for (auto& th : pool) th.join();
-  double sum = 0;
-  for (double g : gf) sum += g;
-  return sum;
-}
-
 }  // namespace
 
 FmaPeak measure_fma_peak(double seconds) {
   const Loop loop = pick_loop();
   FmaPeak p;
   p.isa = loop.isa;
-  // Best of several short runs: on a shared machine preemption only ever
-  // lowers a run, so the maximum is the closest to the real peak.
-  constexpr int kRuns = 5;
-  for (int r = 0; r < kRuns; ++r) {
-    p.gflops_1t = std::max(p.gflops_1t, measure(loop, 1, seconds / kRuns));
-    if (std::thread::hardware_concurrency() >= 2)
-      p.gflops_2t = std::max(p.gflops_2t, measure(loop, 2, seconds / kRuns));
-  }
+  const PeakResult r = measure_peak_loop(loop.fn, static_cast<double>(kChains) * loop.lanes * 2 * 1e-9, seconds);
+  p.gflops_1t = r.per_s_1t;
+  p.gflops_2t = r.per_s_2t;
   return p;
 }
 
-double peak_gflops(const FmaPeak& p, int threads) {
-  if (threads <= 1) return p.gflops_1t;
-  if (p.gflops_2t == 0) return p.gflops_1t * threads;
-  return p.gflops_2t * threads / 2.0;
-}
+double peak_gflops(const FmaPeak& p, int threads) { return peak_for_threads({p.gflops_1t, p.gflops_2t}, threads); }
 
 }  // namespace synet::bench
-

@@ -5,6 +5,8 @@
 // (a MAC is 2 ops), as GOP/s figures usually count.
 #pragma once
 
+#include "peak_loop.h"  // thread_cpu_seconds()
+
 namespace synet::bench {
 
 struct DotPeak {
@@ -16,9 +18,6 @@ struct DotPeak {
   // count (this VM has no cycle counter to do better).
   double gops_cpu_1t = 0;
 };
-
-// The calling thread's CPU time in seconds (CLOCK_THREAD_CPUTIME_ID).
-double thread_cpu_seconds();
 
 DotPeak measure_dot_peak(double seconds = 0.5);
 double peak_gops(const DotPeak& p, int threads);
