@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 
+#include "linear_match.h"
 #include "passes.h"
 
 namespace synet::calib {
@@ -13,15 +15,16 @@ constexpr int kX = 0, kW = 1, kB = 2, kResidual = 3;
 
 int32_t input_at(const Node& n, int i) { return static_cast<size_t>(i) < n.inputs.size() ? n.inputs[i] : -1; }
 
+bool is_linear(const Node& n) { return n.op == OpType::kMatMul || n.op == OpType::kGemm; }
+
 bool quantizable(const Graph& g, const Node& n, const std::set<std::string>& keep) {
-  return n.op == OpType::kConv && !keep.count(n.name) && conv_fp32_reason(g, n).empty();
+  if (keep.count(n.name)) return false;
+  if (n.op == OpType::kConv) return conv_fp32_reason(g, n).empty();
+  return is_linear(n) && linear_fp32_reason(g, n).empty();
 }
 
-// int8 weights [M, ...] with per-row scale max|w| / 127 (an all-zero row: 1).
-void quantize_weights(const TensorInfo& w, std::vector<int8_t>* q, std::vector<float>* scales) {
-  const int64_t m = w.shape[0];
-  const float* src = w.as<float>();
-  const std::span<const float> all(src, static_cast<size_t>(w.shape.numel()));
+// int8 weights [m, ...] with per-row scale max|w| / 127 (an all-zero row: 1).
+void quantize_weights(std::span<const float> all, int64_t m, std::vector<int8_t>* q, std::vector<float>* scales) {
   *scales = int8_weight_scales(all, m);
   q->resize(all.size());
   const size_t per = all.size() / static_cast<size_t>(m);
@@ -51,12 +54,25 @@ std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::
   auto add = [&](int32_t t) {
     if (t >= 0 && std::find(out.begin(), out.end(), t) == out.end()) out.push_back(t);
   };
-  for (const Node& n : g.nodes) {
+  const std::vector<int> readers = count_readers(g);
+  for (size_t i = 0; i < g.nodes.size(); ++i) {
+    const Node& n = g.nodes[i];
     if (!quantizable(g, n, keep_fp32)) continue;
     add(input_at(n, kX));
-    add(input_at(n, kResidual));
-    add(n.outputs[0]);
+    if (is_linear(n)) {
+      add(match_linear(g, i, readers).y);  // after the fused bias Add, if any
+    } else {
+      add(input_at(n, kResidual));
+      add(n.outputs[0]);
+    }
   }
+  return out;
+}
+
+std::vector<std::string> quantizable_nodes(const Graph& g, const std::set<std::string>& keep_fp32) {
+  std::vector<std::string> out;
+  for (const Node& n : g.nodes)
+    if (quantizable(g, n, keep_fp32)) out.push_back(n.name);
   return out;
 }
 
@@ -76,16 +92,26 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
   // anything else read as float?
   std::set<std::string> keep = options.keep_fp32;
   keep.insert(options.sensitive.begin(), options.sensitive.end());
-  std::vector<char> quant_conv(g.nodes.size(), 0);
-  for (size_t i = 0; i < g.nodes.size(); ++i) quant_conv[i] = quantizable(g, g.nodes[i], keep);
+  std::vector<char> quant(g.nodes.size(), 0);
+  for (size_t i = 0; i < g.nodes.size(); ++i) quant[i] = quantizable(g, g.nodes[i], keep);
+  // Linear layers: their bias Add (if fused) disappears into the QLinear.
+  const std::vector<int> readers = count_readers(g);
+  std::vector<LinearMatch> linear(g.nodes.size());
+  std::vector<char> absorbed(g.nodes.size(), 0);
+  for (size_t i = 0; i < g.nodes.size(); ++i) {
+    if (!quant[i] || !is_linear(g.nodes[i])) continue;
+    linear[i] = match_linear(g, i, readers);
+    if (linear[i].fused_add >= 0) absorbed[static_cast<size_t>(linear[i].fused_add)] = 1;
+  }
   std::vector<char> read_u8(g.tensors.size(), 0), read_f32(g.tensors.size(), 0);
   for (size_t i = 0; i < g.nodes.size(); ++i) {
     const Node& n = g.nodes[i];
+    if (absorbed[i]) continue;
     for (size_t k = 0; k < n.inputs.size(); ++k) {
       const int32_t t = n.inputs[k];
       if (t < 0) continue;
-      const bool as_u8 = quant_conv[i] && (static_cast<int>(k) == kX || static_cast<int>(k) == kResidual);
-      (as_u8 ? read_u8 : read_f32)[static_cast<size_t>(t)] = 1;
+      const bool u8_slot = static_cast<int>(k) == kX || (!is_linear(n) && static_cast<int>(k) == kResidual);
+      (quant[i] && u8_slot ? read_u8 : read_f32)[static_cast<size_t>(t)] = 1;
     }
   }
   for (int32_t t : g.outputs) read_f32[static_cast<size_t>(t)] = 1;
@@ -115,17 +141,24 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
 
   for (size_t i = 0; i < g.nodes.size(); ++i) {
     const Node& n = g.nodes[i];
-    if (!quant_conv[i]) {
-      if (n.op == OpType::kConv) {
+    if (absorbed[i]) continue;
+    if (!quant[i]) {
+      if (n.op == OpType::kConv || is_linear(n)) {
         const std::string why = options.keep_fp32.count(n.name)   ? "kept in FP32 by request"
                                 : options.sensitive.count(n.name) ? "sensitive (mixed precision)"
+                                : is_linear(n)                    ? linear_fp32_reason(g, n)
                                                                   : conv_fp32_reason(g, n);
-        sum.fp32.push_back(n.name + ": " + why);
+        (is_linear(n) ? sum.fp32_linear : sum.fp32).push_back(n.name + ": " + why);
       }
       q.nodes.push_back(n);
       continue;
     }
-    const int32_t x = input_at(n, kX), res = input_at(n, kResidual), bias = input_at(n, kB), y = n.outputs[0];
+    // What both forms share: input, output, weights as [m, per-row] floats,
+    // bias; a Conv adds its window, residual and activation.
+    const bool lin = is_linear(n);
+    const LinearMatch& lm = linear[i];
+    const int32_t x = input_at(n, kX), y = lin ? lm.y : n.outputs[0];
+    const int32_t res = lin ? -1 : input_at(n, kResidual), bias = lin ? lm.bias : input_at(n, kB);
     SYNET_ASSIGN_OR_RETURN(QuantParams px, params(x));
     SYNET_ASSIGN_OR_RETURN(QuantParams py, params(y));
     SYNET_ASSIGN_OR_RETURN(int32_t xq, u8_input(x));
@@ -136,11 +169,15 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
       SYNET_ASSIGN_OR_RETURN(rq, u8_input(res));
     }
     const TensorInfo& w = g.tensors[static_cast<size_t>(n.inputs[kW])];
+    std::vector<float> w_fk;
+    if (lin) w_fk = linear_weights_fk(g, n, lm);
+    const int64_t m = lin ? lm.features : w.shape[0];
+    const std::span<const float> wf = lin ? std::span<const float>(w_fk)
+                                          : std::span<const float>(w.as<float>(), static_cast<size_t>(w.shape.numel()));
     std::vector<int8_t> wq;
     std::vector<float> ws;
-    quantize_weights(w, &wq, &ws);
-    const int64_t m = w.shape[0];
-    const std::string act = n.attr_string("activation", "");
+    quantize_weights(wf, m, &wq, &ws);
+    const std::string act = lin ? "" : n.attr_string("activation", "");
     const bool relu = act == "relu", clip = act == "clip";
     // Float output when nothing quantized reads y (one op less than u8 +
     // Dequantize); the float epilogue knows ReLU but not Clip.
@@ -154,11 +191,13 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
     }
     Node qc;
     qc.name = n.name;
-    qc.op = OpType::kQConv;
-    for (const char* a : {"auto_pad", "dilations", "group", "kernel_shape", "pads", "strides"})
-      if (const Attribute* at = n.find_attr(a)) qc.attrs.push_back(*at);
+    qc.op = lin ? OpType::kQLinear : OpType::kQConv;
+    if (!lin)
+      for (const char* a : {"auto_pad", "dilations", "group", "kernel_shape", "pads", "strides"})
+        if (const Attribute* at = n.find_attr(a)) qc.attrs.push_back(*at);
     qc.set_attr_int("x_zero_point", px.zero_point);
-    const int32_t wt = q.add_constant(n.name + "_w_int8", DType::kInt8, w.shape, wq.data());
+    const Shape w_shape = lin ? Shape{lm.features, lm.k} : w.shape;
+    const int32_t wt = q.add_constant(n.name + "_w_int8", DType::kInt8, w_shape, wq.data());
     const int32_t st = q.add_constant(n.name + "_requant_scale", DType::kFloat32, Shape{m}, scale.data());
     const int32_t bt = bsrc ? q.add_constant(n.name + "_requant_bias", DType::kFloat32, Shape{m}, b.data()) : -1;
     qc.inputs = {xq, wt, st, bt};
@@ -192,7 +231,7 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
     }
     if (qc.inputs.back() == -1) qc.inputs.pop_back();
     q.nodes.push_back(std::move(qc));
-    ++sum.quantized;
+    ++(lin ? sum.quantized_linear : sum.quantized);
     if (!float_out && read_f32[static_cast<size_t>(y)]) {
       const uint8_t zp = static_cast<uint8_t>(py.zero_point);
       const std::string& yn = g.tensors[static_cast<size_t>(y)].name;

@@ -12,6 +12,10 @@
 //   - a QConv output that something FP32 reads (or a graph output) is either
 //     produced directly in float (QConv output = float32, when no quantized
 //     consumer reads it) or dequantised once by a DequantizeLinear.
+// Linear layers (MatMul / Gemm with a constant 2-D weight, linear_match.h)
+// become QLinear (ops/compute/qlinear_op.cpp) by the same rules: int8
+// weights per output feature, the bias (Gemm's C, or MatMul's following bias
+// Add) fused; they have no residual or activation of their own.
 // Graph inputs and outputs keep their FP32 dtype, names and shapes, so a
 // quantized model is a drop-in replacement for the FP32 one.
 #pragma once
@@ -32,17 +36,24 @@ namespace synet::calib {
 std::string conv_fp32_reason(const Graph& g, const Node& n);
 
 // The tensors quantize_graph needs ranges for: each quantizable Conv's input,
-// residual and output, in node order, without repeats.
+// residual and output, each quantizable linear layer's input and output
+// (after its fused bias), in node order, without repeats.
 std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::string>& keep_fp32 = {});
 
+// The names of every Conv, MatMul and Gemm that quantize_graph would turn
+// into QConv / QLinear (the candidates of mixed precision), in node order.
+std::vector<std::string> quantizable_nodes(const Graph& g, const std::set<std::string>& keep_fp32 = {});
+
 struct QuantizeOptions {
-  std::set<std::string> keep_fp32;  // Conv node names to leave in FP32 (asked for)
+  std::set<std::string> keep_fp32;  // Conv / MatMul / Gemm node names to leave in FP32 (asked for)
   std::set<std::string> sensitive;  // ... and those mixed precision sent back to FP32
 };
 
 struct QuantizeSummary {
   int quantized = 0;                // Convs now QConv
   std::vector<std::string> fp32;    // "name: reason" for Convs left in FP32
+  int quantized_linear = 0;              // MatMul / Gemm now QLinear
+  std::vector<std::string> fp32_linear;  // "name: reason" for MatMul / Gemm left in FP32
   int quantize_nodes = 0, dequantize_nodes = 0;
 };
 

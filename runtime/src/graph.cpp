@@ -66,6 +66,7 @@ constexpr OpName kOpNames[] = {
     {OpType::kQuantizeLinear, "QuantizeLinear"},
     {OpType::kDequantizeLinear, "DequantizeLinear"},
     {OpType::kQConv, "QConv"},
+    {OpType::kQLinear, "QLinear"},
 };
 }  // namespace
 

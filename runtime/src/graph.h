@@ -118,6 +118,10 @@ enum class OpType : uint16_t {
            // X uint8 NCHW, W int8 [M, C/group, kH, kW] (constant), scale
            // float [M] (constant), B float [M] (optional constant), residual
            // uint8 (optional, the output's shape); see ops/compute/qconv_op.cpp
+  kQLinear,  // SyNeT-specific INT8 linear layer over the last axis (MatMul /
+             // Gemm with a constant weight): inputs X uint8 [.., K], W int8
+             // [F, K] (constant), scale float [F], B float [F] (optional),
+             // residual uint8 (optional); see ops/compute/qlinear_op.cpp
   kCount  // keep last
 };
 

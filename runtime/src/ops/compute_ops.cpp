@@ -25,6 +25,7 @@ constexpr OpDef kComputeOps[] = {
     {OpType::kGelu, gelu_infer, gelu_create, gelu_macs, false, false},
     {OpType::kAttention, attention_infer, attention_create, attention_macs, false, false},
     {OpType::kQConv, qconv_infer, qconv_create, qconv_macs, false, false},
+    {OpType::kQLinear, qlinear_infer, qlinear_create, qlinear_macs, false, false},
 };
 }  // namespace
 

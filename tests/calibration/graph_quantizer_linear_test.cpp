@@ -1,0 +1,221 @@
+// graph_quantizer on linear layers: which MatMul / Gemm become QLinear, the
+// reasons the others stay FP32, the fused bias Add, Gemm's transB, the
+// QuantizeLinear / DequantizeLinear at the island edges, and the quantized
+// graph run by the runtime against the FP32 one.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "graph_quantizer.h"
+#include "quant_metrics.h"
+#include "synet/synet.h"
+
+namespace synet::calib {
+namespace {
+
+struct Net {
+  Graph g;
+  int32_t x = -1, h = -1, hb = -1, y = -1;
+};
+
+std::vector<float> random_vec(size_t n, std::mt19937& rng, float lo, float hi) {
+  std::uniform_real_distribution<float> u(lo, hi);
+  std::vector<float> v(n);
+  for (auto& e : v) e = u(rng);
+  return v;
+}
+
+Node make_node(std::string name, OpType op, std::vector<int32_t> in, std::vector<int32_t> out) {
+  Node n;
+  n.name = std::move(name);
+  n.op = op;
+  n.inputs = std::move(in);
+  n.outputs = std::move(out);
+  return n;
+}
+
+// Two layers on X [10, 16] (10 tokens; Gemm needs 2-D):
+//   h  = X · W1          (MatMul, W1 [16, 12])
+//   hb = h + b1          (Add: the fused bias)
+//   y  = hb · W2ᵀ + c2   (Gemm transB = 1, W2 [9, 12])
+Net two_layers(std::mt19937& rng, float gemm_alpha = 1.f) {
+  Net n;
+  Graph& g = n.g;
+  n.x = g.add_tensor("x", DType::kFloat32, Shape{10, 16}, TensorKind::kInput);
+  const auto w1 = random_vec(16 * 12, rng, -0.5f, 0.5f), b1 = random_vec(12, rng, -0.2f, 0.2f);
+  const auto w2 = random_vec(9 * 12, rng, -0.5f, 0.5f), c2 = random_vec(9, rng, -0.2f, 0.2f);
+  const int32_t tw1 = g.add_constant("w1", DType::kFloat32, Shape{16, 12}, w1.data());
+  const int32_t tb1 = g.add_constant("b1", DType::kFloat32, Shape{12}, b1.data());
+  const int32_t tw2 = g.add_constant("w2", DType::kFloat32, Shape{9, 12}, w2.data());
+  const int32_t tc2 = g.add_constant("c2", DType::kFloat32, Shape{9}, c2.data());
+  n.h = g.add_tensor("h", DType::kFloat32, Shape{10, 12}, TensorKind::kIntermediate);
+  n.hb = g.add_tensor("hb", DType::kFloat32, Shape{10, 12}, TensorKind::kIntermediate);
+  n.y = g.add_tensor("y", DType::kFloat32, Shape{10, 9}, TensorKind::kIntermediate);
+  g.nodes.push_back(make_node("fc1", OpType::kMatMul, {n.x, tw1}, {n.h}));
+  g.nodes.push_back(make_node("fc1_bias", OpType::kAdd, {n.h, tb1}, {n.hb}));
+  Node gemm = make_node("fc2", OpType::kGemm, {n.hb, tw2, tc2}, {n.y});
+  gemm.set_attr_int("transB", 1);
+  if (gemm_alpha != 1.f) gemm.set_attr_float("alpha", gemm_alpha);
+  g.nodes.push_back(std::move(gemm));
+  g.inputs = {n.x};
+  g.outputs = {n.y};
+  return n;
+}
+
+// Run g on x; every tensor named in `names` must be a graph output.
+std::vector<std::vector<float>> run(const Graph& g, const std::vector<float>& x, const std::vector<std::string>& names) {
+  auto model = Model::from_graph(g);
+  EXPECT_TRUE(model.ok()) << model.status().to_string();
+  if (!model.ok()) return {};
+  auto session = Session::create(*model, SessionOptions{});
+  EXPECT_TRUE(session.ok()) << session.status().to_string();
+  if (!session.ok()) return {};
+  auto in = (*session)->input("x");
+  EXPECT_TRUE(in.ok());
+  std::copy(x.begin(), x.end(), in->data<float>());
+  EXPECT_TRUE((*session)->run().ok());
+  std::vector<std::vector<float>> out;
+  for (const std::string& name : names) {
+    auto v = (*session)->output(name);
+    EXPECT_TRUE(v.ok()) << name;
+    if (!v.ok()) return {};
+    out.emplace_back(v->data<float>(), v->data<float>() + v->numel());
+  }
+  return out;
+}
+
+Range range_of(const std::vector<float>& v) {
+  const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+  return {*lo, *hi};
+}
+
+TEST(GraphQuantizerLinear, MatMulWithBiasAndGemmTransBBecomeQLinear) {
+  std::mt19937 rng(5);
+  Net n = two_layers(rng);
+  const std::vector<int32_t> need = tensors_needing_ranges(n.g);
+  // The MatMul's range is taken after the fused bias (hb, not h).
+  EXPECT_EQ(need, (std::vector<int32_t>{n.x, n.hb, n.y}));
+  EXPECT_EQ(quantizable_nodes(n.g), (std::vector<std::string>{"fc1", "fc2"}));
+
+  // Ranges from the FP32 graph itself (hb exposed as an output).
+  const auto x = random_vec(10 * 16, rng, -1.f, 1.f);
+  Graph obs = n.g;
+  obs.outputs.push_back(n.hb);
+  const auto ref = run(obs, x, {"y", "hb"});
+  ASSERT_EQ(ref.size(), 2u);
+  std::map<int32_t, QuantParams> ranges;
+  ranges[n.x] = uint8_params(range_of(x));
+  ranges[n.hb] = uint8_params(range_of(ref[1]));
+  ranges[n.y] = uint8_params(range_of(ref[0]));
+
+  QuantizeSummary sum;
+  auto q = quantize_graph(n.g, ranges, {}, &sum);
+  ASSERT_TRUE(q.ok()) << q.status().to_string();
+  EXPECT_EQ(sum.quantized, 0);
+  EXPECT_EQ(sum.quantized_linear, 2);
+  EXPECT_TRUE(sum.fp32.empty());
+  EXPECT_TRUE(sum.fp32_linear.empty());
+  // One QuantizeLinear at the input; fc1 feeds fc2 in uint8; fc2 writes float.
+  EXPECT_EQ(sum.quantize_nodes, 1);
+  EXPECT_EQ(sum.dequantize_nodes, 0);
+  std::vector<std::string> ops;
+  for (const Node& node : q->nodes) ops.push_back(op_type_name(node.op));
+  EXPECT_EQ(ops, (std::vector<std::string>{"QuantizeLinear", "QLinear", "QLinear"}));
+  const Node& fc1 = q->nodes[1];
+  EXPECT_EQ(q->tensors[static_cast<size_t>(fc1.inputs[1])].shape, (Shape{12, 16}));  // [F, K]: MatMul's W transposed
+  EXPECT_EQ(q->tensors[static_cast<size_t>(fc1.outputs[0])].dtype, DType::kUint8);
+  EXPECT_EQ(fc1.inputs.size(), 4u);  // the bias Add is fused
+  EXPECT_EQ(q->nodes[2].attr_string("output", ""), "float32");
+
+  // The quantized graph runs and tracks FP32: a transposition mistake in
+  // either layer (transB, MatMul's [K, F]) would make this fail.
+  const auto got = run(*q, x, {"y"});
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_GT(cosine_similarity(ref[0], got[0]), 0.999);
+  double max_err = 0, max_ref = 0;
+  for (size_t i = 0; i < got[0].size(); ++i) {
+    max_err = std::max(max_err, double(std::fabs(got[0][i] - ref[0][i])));
+    max_ref = std::max(max_ref, double(std::fabs(ref[0][i])));
+  }
+  EXPECT_LT(max_err, 0.05 * max_ref);
+}
+
+TEST(GraphQuantizerLinear, ReasonsForWhatStaysFp32) {
+  std::mt19937 rng(6);
+  {
+    Net n = two_layers(rng, /*gemm_alpha=*/2.f);
+    EXPECT_EQ(quantizable_nodes(n.g), (std::vector<std::string>{"fc1"}));
+    std::map<int32_t, QuantParams> ranges;
+    for (int32_t t : tensors_needing_ranges(n.g)) ranges[t] = uint8_params(Range{-1.f, 1.f});
+    QuantizeSummary sum;
+    auto q = quantize_graph(n.g, ranges, {}, &sum);
+    ASSERT_TRUE(q.ok()) << q.status().to_string();
+    EXPECT_EQ(sum.quantized_linear, 1);
+    EXPECT_EQ(sum.fp32_linear, (std::vector<std::string>{"fc2: alpha != 1"}));
+    EXPECT_EQ(sum.dequantize_nodes, 0);  // fc1 writes float for the FP32 Gemm
+  }
+  {
+    Net n = two_layers(rng);
+    QuantizeOptions opt;
+    opt.keep_fp32 = {"fc2"};
+    opt.sensitive = {"fc1"};
+    QuantizeSummary sum;
+    auto q = quantize_graph(n.g, {}, opt, &sum);  // nothing to quantize: no range needed
+    ASSERT_TRUE(q.ok()) << q.status().to_string();
+    EXPECT_EQ(sum.quantized_linear, 0);
+    EXPECT_EQ(sum.fp32_linear,
+              (std::vector<std::string>{"fc1: sensitive (mixed precision)", "fc2: kept in FP32 by request"}));
+  }
+  {
+    // Second operand an activation (attention's Q·Kᵀ), and Gemm transA / beta.
+    Graph g;
+    const int32_t a = g.add_tensor("a", DType::kFloat32, Shape{4, 8}, TensorKind::kInput);
+    const int32_t b = g.add_tensor("b", DType::kFloat32, Shape{8, 4}, TensorKind::kInput);
+    const std::vector<float> w(32, 0.25f), c(4, 1.f);
+    const int32_t tw = g.add_constant("w", DType::kFloat32, Shape{8, 4}, w.data());
+    const int32_t tc = g.add_constant("c", DType::kFloat32, Shape{4}, c.data());
+    const int32_t y0 = g.add_tensor("y0", DType::kFloat32, Shape{4, 4}, TensorKind::kIntermediate);
+    const int32_t y1 = g.add_tensor("y1", DType::kFloat32, Shape{4, 4}, TensorKind::kIntermediate);
+    const int32_t y2 = g.add_tensor("y2", DType::kFloat32, Shape{4, 4}, TensorKind::kIntermediate);
+    g.nodes.push_back(make_node("qk", OpType::kMatMul, {a, b}, {y0}));
+    Node ta = make_node("ta", OpType::kGemm, {b, tw}, {y1});
+    ta.set_attr_int("transA", 1);
+    g.nodes.push_back(std::move(ta));
+    Node beta = make_node("beta", OpType::kGemm, {a, tw, tc}, {y2});
+    beta.set_attr_float("beta", 0.5f);
+    g.nodes.push_back(std::move(beta));
+    g.inputs = {a, b};
+    g.outputs = {y0, y1, y2};
+    EXPECT_TRUE(quantizable_nodes(g).empty());
+    EXPECT_TRUE(tensors_needing_ranges(g).empty());
+    QuantizeSummary sum;
+    auto q = quantize_graph(g, {}, {}, &sum);
+    ASSERT_TRUE(q.ok()) << q.status().to_string();
+    EXPECT_EQ(sum.fp32_linear, (std::vector<std::string>{"qk: second operand is not a constant 2-D weight",
+                                                         "ta: transA = 1", "beta: beta != 1"}));
+  }
+}
+
+TEST(GraphQuantizerLinear, BiasAddStaysWhenSomethingElseReadsTheProduct) {
+  std::mt19937 rng(7);
+  Net n = two_layers(rng);
+  n.g.outputs.push_back(n.h);  // h is now read by the graph output too
+  const std::vector<int32_t> need = tensors_needing_ranges(n.g);
+  EXPECT_NE(std::find(need.begin(), need.end(), n.h), need.end());
+  std::map<int32_t, QuantParams> ranges;
+  for (int32_t t : need) ranges[t] = uint8_params(Range{-1.f, 1.f});
+  QuantizeSummary sum;
+  auto q = quantize_graph(n.g, ranges, {}, &sum);
+  ASSERT_TRUE(q.ok()) << q.status().to_string();
+  bool has_add = false;
+  for (const Node& node : q->nodes) has_add = has_add || node.op == OpType::kAdd;
+  EXPECT_TRUE(has_add);
+  EXPECT_EQ(sum.quantized_linear, 2);
+}
+
+}  // namespace
+}  // namespace synet::calib
