@@ -112,7 +112,7 @@ if(SYNET_BUILD_TOOLS)
   file(GLOB SYNET_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/synet/*.cpp)
   add_executable(synet ${SYNET_APP_SOURCES})
   target_link_libraries(synet PRIVATE synet_runtime synet_internal synet_onnx_import synet_npy synet_vision synet_eval
-                        synet_quantizer)
+                        synet_quantizer synet_qdq_export)
   synet_set_warnings(synet)
   # OpenCV DNN is only a peer for `synet bench --compare`; the runtime never links it.
   option(SYNET_WITH_OPENCV "Link OpenCV DNN into the synet CLI for bench --compare" ON)

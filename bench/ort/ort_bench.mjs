@@ -16,8 +16,8 @@
 //             so the caller can interleave blocks of runs with other frameworks;
 //             "quit" or end of input exits.
 //   any failure: {"error":"..."} and exit code 1.
-import { readFileSync } from 'node:fs';
 import { createInterface } from 'node:readline';
+import { readNpy } from './npy.mjs';
 
 function fail(msg) {
   process.stdout.write(JSON.stringify({ error: String(msg) }) + '\n');
@@ -44,35 +44,6 @@ function parseArgs(argv) {
   for (const [k, v] of [['--threads', a.threads], ['--warmup', a.warmup], ['--runs', a.runs]])
     if (!Number.isInteger(v) || v < (k === '--warmup' ? 0 : 1)) fail(`${k} needs a positive integer`);
   return a;
-}
-
-// .npy (versions 1-3): returns {type, dims, data} for ort.Tensor.
-function readNpy(path) {
-  const buf = readFileSync(path);
-  if (buf.length < 10 || buf.toString('latin1', 0, 6) !== '\x93NUMPY') throw new Error(`${path}: not a .npy file`);
-  const major = buf[6];
-  const hlen = major === 1 ? buf.readUInt16LE(8) : buf.readUInt32LE(8);
-  const hstart = major === 1 ? 10 : 12;
-  const header = buf.toString('latin1', hstart, hstart + hlen);
-  const descr = /'descr':\s*'([^']+)'/.exec(header)?.[1];
-  const fortran = /'fortran_order':\s*True/.test(header);
-  const shapeText = /'shape':\s*\(([^)]*)\)/.exec(header)?.[1];
-  if (!descr || shapeText === undefined) throw new Error(`${path}: unreadable .npy header`);
-  if (fortran) throw new Error(`${path}: Fortran order; save with np.ascontiguousarray`);
-  const dims = shapeText.split(',').map((s) => s.trim()).filter((s) => s.length).map(Number);
-  const types = {
-    '<f4': ['float32', Float32Array], '<i8': ['int64', BigInt64Array], '<i4': ['int32', Int32Array],
-    '|u1': ['uint8', Uint8Array], '|i1': ['int8', Int8Array], '|b1': ['bool', Uint8Array],
-  };
-  const t = types[descr];
-  if (!t) throw new Error(`${path}: dtype '${descr}' not supported`);
-  const off = hstart + hlen;
-  const count = dims.reduce((x, y) => x * y, 1);
-  // Copy so the typed array is aligned whatever the header length.
-  const bytes = buf.subarray(off, off + count * t[1].BYTES_PER_ELEMENT);
-  const data = new t[1](count);
-  new Uint8Array(data.buffer).set(bytes);
-  return { type: t[0], dims, data };
 }
 
 const zeroArrays = {
