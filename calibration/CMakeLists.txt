@@ -9,7 +9,12 @@ target_link_libraries(synet_calibration PUBLIC synet_runtime)
 synet_set_warnings(synet_calibration)
 
 if(TARGET synet_onnx_import)
-  add_library(synet_quantizer STATIC graph_quantizer.cpp)
+  add_library(synet_quantizer STATIC graph_quantizer.cpp linear_match.cpp)
   target_link_libraries(synet_quantizer PUBLIC synet_calibration synet_onnx_import synet_internal)
   synet_set_warnings(synet_quantizer)
+  # QDQ ONNX export (`calibrate --qdq-onnx`): rewrites the ONNX ModelProto, so
+  # it needs onnx + protobuf, which come with the importer.
+  add_library(synet_qdq_export STATIC qdq_plan.cpp qdq_export.cpp)
+  target_link_libraries(synet_qdq_export PUBLIC synet_calibration synet_onnx_import synet_internal)
+  synet_set_warnings(synet_qdq_export)
 endif()

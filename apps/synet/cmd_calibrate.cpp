@@ -17,6 +17,7 @@
 #include <map>
 #include <set>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "calibrate_masks.h"
+#include "calibrate_qdq.h"
 #include "cli.h"
 #include "commands.h"
 #include "deploy/deploy_writer.h"
@@ -96,10 +99,18 @@ int cmd_calibrate(int argc, char** argv) {
       {"--method", "", true, false, "minmax | percentile | entropy | mse (default percentile)"},
       {"--percentile", "", true, false, "for --method percentile (default 99.99)"},
       {"--holdout", "", true, false, "images kept out of calibration to measure the cost (default: every 5th)"},
-      {"--keep-fp32", "", true, true, "a Conv node name to leave in FP32 (repeatable)"},
+      {"--keep-fp32", "", true, true, "a Conv, MatMul or Gemm node name to leave in FP32 (repeatable)"},
       {"--target-cosine", "", true, false,
-       "keep the most sensitive convolutions in FP32 until the output's held-out cosine vs FP32 reaches this"},
+       "keep the most sensitive layers (convolutions, linear layers) in FP32 until the output's held-out cosine vs FP32 "
+       "reaches this"},
+      {"--masks", "", true, false,
+       "ground-truth masks of the held-out images (as synet eval reads them: 1 traversable, 0 not, 255 ignore)"},
+      {"--max-maxf-drop", "", true, false,
+       "with --masks: keep the most sensitive layers in FP32 until the held-out MaxF is within this of FP32's"},
       {"--trt-cache", "", true, false, "also write the ranges as a TensorRT INT8 calibration cache"},
+      {"--qdq-onnx", "", true, false,
+       "also write the calibration as a QDQ ONNX model (Q/DQ + int8 weights; ONNX Runtime runs it as QLinearConv); "
+       "MODEL must be .onnx, opset >= 13"},
       {"--threads", "-t", true, false, "inference threads (default 2)"},
       {"--input", "", true, true, "NAME:SHAPE for an .onnx model with symbolic input dims"},
   };
@@ -112,7 +123,8 @@ int cmd_calibrate(int argc, char** argv) {
   if (args.has("--help")) {
     std::printf(
         "usage: synet calibrate MODEL(.onnx|.synet) --images DIR -o MODEL_int8.synet [--method M]\n\n"
-        "Quantizes convolutions to INT8 (per-channel int8 weights, uint8 activations) from ranges measured\n"
+        "Quantizes convolutions and linear layers (MatMul / Gemm with constant weights) to INT8 (per-channel\n"
+        "int8 weights, uint8 activations) from ranges measured\n"
         "on representative images, writes the INT8 deploy file, and reports what it cost on held-out\n"
         "images: per-tensor SQNR (worst first) and the output's cosine and Pearson correlation vs FP32.\n\n%s",
         format_flags(flags).c_str());
@@ -120,6 +132,12 @@ int cmd_calibrate(int argc, char** argv) {
   }
   if (args.positional.size() != 1 || !args.has("--images") || !args.has("--output")) {
     std::fprintf(stderr, "synet calibrate: need MODEL, --images DIR and -o OUT (see --help)\n");
+    return 2;
+  }
+  const std::string& model_path = args.positional[0];
+  if (args.has("--qdq-onnx") && (model_path.size() < 5 || model_path.compare(model_path.size() - 5, 5, ".onnx") != 0)) {
+    std::fprintf(stderr, "synet calibrate: --qdq-onnx needs the .onnx model itself (it rewrites that file), not '%s'\n",
+                 model_path.c_str());
     return 2;
   }
   auto fail = [](const std::string& what, const Status& st) {
@@ -137,6 +155,15 @@ int cmd_calibrate(int argc, char** argv) {
   const double target_cosine = std::atof(args.get("--target-cosine", "0").c_str());
   if (args.has("--target-cosine") && !(target_cosine > 0 && target_cosine <= 1)) {
     std::fprintf(stderr, "synet calibrate: --target-cosine must be in (0, 1]\n");
+    return 2;
+  }
+  const double max_maxf_drop = std::atof(args.get("--max-maxf-drop", "0").c_str());
+  if (args.has("--max-maxf-drop") && !(max_maxf_drop >= 0 && max_maxf_drop < 1)) {
+    std::fprintf(stderr, "synet calibrate: --max-maxf-drop must be in [0, 1)\n");
+    return 2;
+  }
+  if (args.has("--max-maxf-drop") != args.has("--masks")) {
+    std::fprintf(stderr, "synet calibrate: --max-maxf-drop and --masks go together (the MaxF needs the masks)\n");
     return 2;
   }
   const std::set<std::string> keep(args.all("--keep-fp32").begin(), args.all("--keep-fp32").end());
@@ -183,9 +210,24 @@ int cmd_calibrate(int argc, char** argv) {
   std::fprintf(stderr, "synet calibrate: %zu calibration and %zu held-out images, %s, preprocessing %s\n",
                calib_idx.size(), held_idx.size(), calib::range_method_name(*method), spec->describe().c_str());
 
+  // The held-out images' masks, for the MaxF rule of mixed precision.
+  std::optional<HeldOutMasks> masks;
+  if (args.has("--masks")) {
+    std::vector<std::string> held_paths;
+    std::vector<cv::Mat> held_images;
+    for (size_t i : held_idx) {
+      held_paths.push_back(names[i]);
+      held_images.push_back(images[i]);
+    }
+    auto m = HeldOutMasks::load(args.get("--masks"), held_paths, held_images, *spec,
+                                fp32.tensors[static_cast<size_t>(fp32.outputs[0])].shape);
+    if (!m.ok()) return fail("--masks", m.status());
+    masks.emplace(std::move(*m));
+  }
+
   // 1. The observation graph.
   const std::vector<int32_t> observed = calib::tensors_needing_ranges(fp32, keep);
-  if (observed.empty()) return fail("model", Unsupported("no convolution that INT8 can run"));
+  if (observed.empty()) return fail("model", Unsupported("no convolution or linear layer that INT8 can run"));
   Graph obs = fp32;
   for (int32_t t : observed)
     if (std::find(obs.outputs.begin(), obs.outputs.end(), t) == obs.outputs.end()) obs.outputs.push_back(t);
@@ -252,16 +294,25 @@ int cmd_calibrate(int argc, char** argv) {
       bar.step(k + 1);
     }
   }
+  double fp32_maxf = 0;
+  if (masks) {
+    auto f = masks->max_f(ref_out);
+    if (!f.ok()) return fail("--masks", f.status());
+    fp32_maxf = *f;
+  }
   struct Eval {
     double cosine = 0, worst = 1, pearson = 0, ms = 0;
+    double maxf = 0;  // with --masks
   };
   // An INT8 graph on the held-out images: output agreement and latency.
   auto evaluate = [&](const Graph& g) -> Expected<Eval> {
     SYNET_ASSIGN_OR_RETURN(Runner r, make_runner(g, threads));
     Eval e;
+    std::vector<std::vector<float>> outs;  // for the MaxF, with --masks
     for (size_t k = 0; k < held_idx.size(); ++k) {
       SYNET_RETURN_IF_ERROR(run_image(r, held_idx[k]));
       const auto got = view_of(*r.session, out_name);
+      if (masks) outs.emplace_back(got.begin(), got.end());
       const double c = calib::cosine_similarity(ref_out[k], got);
       e.cosine += c;
       e.worst = std::min(e.worst, c);
@@ -273,6 +324,9 @@ int cmd_calibrate(int argc, char** argv) {
       SYNET_RETURN_IF_ERROR(r.session->run());
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       e.ms = i == 0 ? ms : std::min(e.ms, ms);
+    }
+    if (masks) {
+      SYNET_ASSIGN_OR_RETURN(e.maxf, masks->max_f(outs));
     }
     e.cosine /= static_cast<double>(held_idx.size());
     e.pearson /= static_cast<double>(held_idx.size());
@@ -294,24 +348,29 @@ int cmd_calibrate(int argc, char** argv) {
   if (!all_int8.ok()) return fail("INT8 session", all_int8.status());
   Eval final_eval = *all_int8;
   std::set<std::string> chosen;  // sent back to FP32 by mixed precision
-  if (args.has("--target-cosine") && final_eval.cosine < target_cosine) {
-    std::vector<std::string> convs;
-    for (const Node& n : fp32.nodes)
-      if (n.op == OpType::kConv && !keep.count(n.name) && calib::conv_fp32_reason(fp32, n).empty()) convs.push_back(n.name);
+  // The targets: the score map's cosine and/or, with masks, the MaxF drop.
+  // Layers are ranked by the cosine drop each causes alone (MaxF over a few
+  // images is too coarse to rank single layers); MaxF decides when to stop.
+  auto meets_targets = [&](const Eval& e) {
+    return (!args.has("--target-cosine") || e.cosine >= target_cosine) && (!masks || fp32_maxf - e.maxf <= max_maxf_drop);
+  };
+  if ((args.has("--target-cosine") || masks) && !meets_targets(final_eval)) {
+    // Every quantizable layer, convolution or linear, is a candidate.
+    const std::vector<std::string> layers = calib::quantizable_nodes(fp32, keep);
     std::vector<std::pair<double, std::string>> drop;
-    Progress bar{"sensitivity", convs.size()};
-    for (size_t i = 0; i < convs.size(); ++i) {
-      std::set<std::string> others(convs.begin(), convs.end());
-      others.erase(convs[i]);
+    Progress bar{"sensitivity", layers.size()};
+    for (size_t i = 0; i < layers.size(); ++i) {
+      std::set<std::string> others(layers.begin(), layers.end());
+      others.erase(layers[i]);
       auto g = build(others, nullptr);
       if (!g.ok()) return fail("quantize", g.status());
       auto e = evaluate(*g);
       if (!e.ok()) return fail("sensitivity", e.status());
-      drop.emplace_back(1.0 - e->cosine, convs[i]);
+      drop.emplace_back(1.0 - e->cosine, layers[i]);
       bar.step(i + 1);
     }
     std::sort(drop.begin(), drop.end(), std::greater<>());
-    std::printf("sensitivity (cosine drop with only this convolution in INT8), worst first:\n");
+    std::printf("sensitivity (cosine drop with only this layer in INT8), worst first:\n");
     for (size_t i = 0; i < drop.size() && i < 10; ++i) std::printf("  %-44.44s %.3e\n", drop[i].second.c_str(), drop[i].first);
     for (const auto& [d, name] : drop) {
       chosen.insert(name);
@@ -321,10 +380,13 @@ int cmd_calibrate(int argc, char** argv) {
       if (!e.ok()) return fail("INT8 session", e.status());
       int8 = std::move(g);
       final_eval = *e;
-      if (final_eval.cosine >= target_cosine) break;
+      if (meets_targets(final_eval)) break;
     }
-    if (final_eval.cosine < target_cosine)
-      std::fprintf(stderr, "synet calibrate: warning: cosine %.6f misses the target %.6f even with every convolution in FP32\n",
+    if (masks && !meets_targets(final_eval))
+      std::fprintf(stderr, "synet calibrate: warning: MaxF %.4f is %.4f below FP32's %.4f even with every layer in FP32\n",
+                   final_eval.maxf, fp32_maxf - final_eval.maxf, fp32_maxf);
+    if (args.has("--target-cosine") && final_eval.cosine < target_cosine)
+      std::fprintf(stderr, "synet calibrate: warning: cosine %.6f misses the target %.6f even with every layer in FP32\n",
                    final_eval.cosine, target_cosine);
   }
   int8->metadata.emplace_back("quantization.method", calib::range_method_name(*method));
@@ -344,6 +406,14 @@ int cmd_calibrate(int argc, char** argv) {
       return fail("--trt-cache", IoError("cannot write '" + args.get("--trt-cache") + "'"));
     std::fclose(f);
   }
+  if (args.has("--qdq-onnx")) {
+    QdqRequest qr{.onnx_path = model_path, .out_path = args.get("--qdq-onnx"), .input_shapes = args.all("--input"),
+                  .fp32 = &fp32, .int8 = &*int8, .ranges = &params, .images = {}, .preprocess = *spec,
+                  .method = *method, .percentile = percentile, .threads = threads};
+    for (size_t i : calib_idx) qr.images.push_back(&images[i]);
+    Status qs = write_calibration_qdq(qr);
+    if (!qs.ok()) return fail("--qdq-onnx", qs);
+  }
 
   // 5. The report.
   const double nh = static_cast<double>(held_idx.size());
@@ -353,7 +423,10 @@ int cmd_calibrate(int argc, char** argv) {
   std::printf("wrote %s: %d of %d convolutions in INT8 (%d quantize, %d dequantize nodes)\n",
               args.get("--output").c_str(), summary.quantized, summary.quantized + static_cast<int>(summary.fp32.size()),
               summary.quantize_nodes, summary.dequantize_nodes);
+  std::printf("  and %d of %d linear layers (MatMul / Gemm) in INT8\n", summary.quantized_linear,
+              summary.quantized_linear + static_cast<int>(summary.fp32_linear.size()));
   for (const std::string& s : summary.fp32) std::printf("  FP32: %s\n", s.c_str());
+  for (const std::string& s : summary.fp32_linear) std::printf("  FP32: %s\n", s.c_str());
   std::printf("\nactivation SQNR on %zu held-out images (uint8 round trip; worst first):\n", held_idx.size());
   std::printf("  %-40s %10s %12s %12s %4s\n", "tensor", "SQNR dB", "range lo", "range hi", "zp");
   for (size_t r = 0; r < order.size(); ++r) {
@@ -366,13 +439,20 @@ int cmd_calibrate(int argc, char** argv) {
     std::printf("  %-40.40s %10.2f %12.5g %12.5g %4d\n", fp32.tensors[static_cast<size_t>(observed[j])].name.c_str(),
                 sqnr_sum[j] / nh, -p.zero_point * p.scale, (255 - p.zero_point) * p.scale, p.zero_point);
   }
-  if (!chosen.empty())
-    std::printf("\nmixed precision for cosine >= %.6f: all-INT8 cosine %.6f at %.2f ms; with %zu convolution(s) back in "
+  if (!chosen.empty()) {
+    std::string target;
+    if (args.has("--target-cosine")) target = "cosine >= " + args.get("--target-cosine");
+    if (masks) target += std::string(target.empty() ? "" : " and ") + "MaxF drop <= " + args.get("--max-maxf-drop");
+    std::printf("\nmixed precision for %s: all-INT8 cosine %.6f at %.2f ms; with %zu layer(s) back in "
                 "FP32: %.2f ms (%+.2f ms)\n",
-                target_cosine, all_int8->cosine, all_int8->ms, chosen.size(), final_eval.ms,
+                target.c_str(), all_int8->cosine, all_int8->ms, chosen.size(), final_eval.ms,
                 final_eval.ms - all_int8->ms);
+  }
   std::printf("\noutput '%s', INT8 vs FP32 on held-out images: cosine %.6f (worst %.6f), Pearson %.6f\n",
               out_name.c_str(), final_eval.cosine, final_eval.worst, final_eval.pearson);
+  if (masks)
+    std::printf("MaxF on the %zu held-out masks: FP32 %.4f, INT8 %.4f (drop %.4f; all-INT8 drop %.4f)\n", masks->size(),
+                fp32_maxf, final_eval.maxf, fp32_maxf - final_eval.maxf, fp32_maxf - all_int8->maxf);
   return 0;
 }
 

@@ -145,7 +145,10 @@ add_test(NAME cli_demo_model_reference COMMAND sh -c
    $<TARGET_FILE:npy_compare> ${DEMO_DIR}/infer/score.npy ${BUNDLED}/synet_demo_output.npy 0.99999")
 add_test(NAME cli_demo_model_sample COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/demo_model_test.sh $<TARGET_FILE:synet>
   ${BUNDLED}/synet_demo.onnx ${BUNDLED}/synet_demo.yaml ${BUNDLED}/sample ${BUNDLED}/calib ${DEMO_DIR}/sample 0.80 0.95)
-set_tests_properties(cli_demo_model_reference cli_demo_model_sample PROPERTIES LABELS "cli;model")
+# calibrate --masks / --max-maxf-drop: the MaxF rule holds and its MaxF is synet eval's.
+add_test(NAME cli_calibrate_max_maxf_drop COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_maxf_test.sh
+  $<TARGET_FILE:synet> ${BUNDLED}/synet_demo.onnx ${BUNDLED}/sample ${DEMO_DIR}/maxf)
+set_tests_properties(cli_demo_model_reference cli_demo_model_sample cli_calibrate_max_maxf_drop PROPERTIES LABELS "cli;model")
 
 # synet calibrate: the known-answer colour model (one conv) must come out of
 # INT8 with cosine >= 0.9999 against FP32; the bundled LORT model runs
@@ -166,3 +169,36 @@ add_test(NAME cli_calibrate_int8 COMMAND sh -c
    $<TARGET_FILE:synet> calibrate color_features.onnx --images bad -o bad.synet 2> bad.err > /dev/null && grep -q 'skipping .*broken.png' bad.err && \
    mkdir -p empty && sh ${EXPECT_FAIL} 'no usable image' $<TARGET_FILE:synet> calibrate color_features.onnx --images empty -o e.synet")
 set_tests_properties(cli_calibrate_int8 PROPERTIES FIXTURES_REQUIRED obstacle_run LABELS cli)
+# synet calibrate on linear layers: a tiny ViT-like model (2 encoder blocks, 8
+# MatMul + Add linear layers, a Gemm head, fused Attention; made by torch at
+# test time) must get all 9 linear layers into QLinear with held-out cosine
+# >= 0.999 vs FP32 (measured 0.99993); --keep-fp32 works on a Gemm; mixed
+# precision over linear layers reaches its target; the INT8 file runs without
+# a heap allocation per run (QLinear packs its weights at load).
+add_test(NAME cli_calibrate_int8_linear COMMAND sh -c
+  "cd ${OBST_DIR} && ${SYNET_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_tiny_transformer.py tiny_vit.onnx && \
+   $<TARGET_FILE:synet> calibrate tiny_vit.onnx --images frames -o tiny_vit_int8.synet > vit.txt && cat vit.txt && \
+   grep -q 'and 9 of 9 linear layers (MatMul / Gemm) in INT8' vit.txt && \
+   awk '/INT8 vs FP32/ { for (i = 1; i <= NF; ++i) if ($i == \"cosine\") c = $(i + 1) } END { exit !(c >= 0.999) }' vit.txt && \
+   $<TARGET_FILE:synet> inspect tiny_vit_int8.synet | grep -Eq 'QLinear +9 nodes' && \
+   $<TARGET_FILE:synet> bench tiny_vit_int8.synet --runs 3 > /dev/null && \
+   $<TARGET_FILE:synet_alloc_count_test> tiny_vit_int8.synet && \
+   $<TARGET_FILE:synet> calibrate tiny_vit.onnx --images frames --keep-fp32 /head/Gemm -o vit_keep.synet > keep.txt && \
+   grep -q 'and 8 of 9 linear layers' keep.txt && grep -q 'FP32: /head/Gemm: kept in FP32 by request' keep.txt && \
+   $<TARGET_FILE:synet> calibrate tiny_vit.onnx --images frames --target-cosine 0.99998 -o vit_mixed.synet > vmixed.txt && \
+   cat vmixed.txt && grep -q 'sensitive (mixed precision)' vmixed.txt && \
+   awk '/INT8 vs FP32/ { for (i = 1; i <= NF; ++i) if ($i == \"cosine\") c = $(i + 1) } END { exit !(c >= 0.99998) }' vmixed.txt")
+set_tests_properties(cli_calibrate_int8_linear PROPERTIES FIXTURES_REQUIRED obstacle_run LABELS cli)
+
+# synet calibrate --qdq-onnx: the bundled demo model's calibration exported as QDQ ONNX must pass
+# onnx.checker, ONNX Runtime must fuse its Convs into QLinearConv and agree with our INT8 deploy
+# file, and a 10% error in one Conv's weight scales must be caught (qdq_onnx_test.py states the
+# tolerance). Skips (77) without onnxruntime-node, except under SYNET_REQUIRE_ACCEPTANCE=1.
+add_test(NAME cli_calibrate_qdq_onnx COMMAND ${SYNET_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/qdq_onnx_test.py
+  $<TARGET_FILE:synet> ${BUNDLED}/synet_demo.onnx ${BUNDLED}/calib ${BUNDLED}/synet_demo_input.npy
+  ${CMAKE_CURRENT_BINARY_DIR}/qdq_onnx ${PROJECT_SOURCE_DIR}/bench/ort)
+set_tests_properties(cli_calibrate_qdq_onnx PROPERTIES LABELS cli SKIP_RETURN_CODE 77)
+add_test(NAME cli_calibrate_qdq_needs_onnx COMMAND ${EXPECT_FAIL} "qdq-onnx needs the .onnx model"
+  $<TARGET_FILE:synet> calibrate ${CMAKE_BINARY_DIR}/lort_tiny.synet --images ${BUNDLED}/calib -o ${CMAKE_BINARY_DIR}/q.synet
+  --qdq-onnx ${CMAKE_BINARY_DIR}/q.onnx)
+set_tests_properties(cli_calibrate_qdq_needs_onnx PROPERTIES FIXTURES_REQUIRED bundled_synet LABELS cli)
