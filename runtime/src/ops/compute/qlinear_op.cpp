@@ -21,6 +21,7 @@
 #include "common/qlinear.h"
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
+#include "ops/compute/qepilogue_spec.h"
 #include "str_cat.h"
 
 namespace synet::compute {
@@ -30,40 +31,15 @@ namespace {
 // |acc| <= 255 * 128 * K must stay below 2^31 (docs/int8-kernels.md).
 constexpr int64_t kMaxK = 65000;
 
-struct QLinearSpec {
+struct QLinearSpec : QEpilogueSpec {
   int64_t tokens = 0, features = 0, k = 0;
   Shape out;
-  int32_t x_zp = 0;
-  bool float_out = false;
-  QgemmEpilogue ep;  // without pointers
 };
-
-Status check_range(const NodeView& v, const char* attr, int64_t value, int64_t lo, int64_t hi) {
-  if (value < lo || value > hi)
-    return InvalidModel(cat(v.where(), "attribute '", attr, "' = ", value, " must be in [", lo, ", ", hi, "]"));
-  return {};
-}
 
 Expected<QLinearSpec> parse_qlinear(const NodeView& v) {
   SYNET_RETURN_IF_ERROR(check_arity(v, 3, 5, 1, 1));
-  SYNET_RETURN_IF_ERROR(check_attrs(v, {{"x_zero_point", AttrType::kInt},
-                                        {"output", AttrType::kString},
-                                        {"y_zero_point", AttrType::kInt},
-                                        {"y_min", AttrType::kInt},
-                                        {"y_max", AttrType::kInt},
-                                        {"residual_zero_point", AttrType::kInt},
-                                        {"residual_scale", AttrType::kFloat},
-                                        {"relu", AttrType::kInt}}));
-  SYNET_RETURN_IF_ERROR(require_input(v, 0, "X", DType::kUint8));
-  SYNET_RETURN_IF_ERROR(require_input(v, 1, "W", DType::kInt8));
-  SYNET_RETURN_IF_ERROR(require_float(v, 2, "scale"));
-  SYNET_RETURN_IF_ERROR(optional_float(v, 3, "B"));
-  SYNET_RETURN_IF_ERROR(optional_input(v, 4, "residual", DType::kUint8));
-  for (size_t i : {size_t{1}, size_t{2}, size_t{3}}) {
-    const TensorInfo* t = v.input(i);
-    if (t != nullptr && (!t->is_constant() || t->data == nullptr))
-      return Unsupported(cat(v.where(), "input ", i, " '", t->name, "' must be a constant (packed at load time)"));
-  }
+  SYNET_RETURN_IF_ERROR(check_quant_attrs(v, /*conv_window=*/false));
+  SYNET_RETURN_IF_ERROR(check_quant_inputs(v));
   const Shape& xs = v.input(0)->shape;
   const Shape& ws = v.input(1)->shape;
   if (xs.rank < 1) return InvalidModel(cat(v.where(), "X must have rank >= 1, got ", xs.to_string()));
@@ -80,41 +56,7 @@ Expected<QLinearSpec> parse_qlinear(const NodeView& v) {
   s.out[s.out.rank - 1] = s.features;
   SYNET_RETURN_IF_ERROR(check_shape(v, s.out, "output Y"));
   s.tokens = s.k > 0 ? xs.numel() / s.k : s.out.numel() / (s.features > 0 ? s.features : 1);
-  for (size_t i : {size_t{2}, size_t{3}}) {
-    const TensorInfo* t = v.input(i);
-    if (t != nullptr && (t->shape.rank != 1 || t->shape[0] != s.features))
-      return InvalidModel(cat(v.where(), "input ", i, " '", t->name, "' has shape ", t->shape.to_string(),
-                              "; expected [", s.features, "]"));
-  }
-  const float* scale = v.input(2)->as<float>();
-  for (int64_t f = 0; f < s.features; ++f)
-    if (!std::isfinite(scale[f])) return InvalidModel(cat(v.where(), "scale[", f, "] = ", scale[f], " is not finite"));
-  s.x_zp = static_cast<int32_t>(v.node.attr_int("x_zero_point", 0));
-  SYNET_RETURN_IF_ERROR(check_range(v, "x_zero_point", s.x_zp, 0, 255));
-  const std::string out = v.node.attr_string("output", "uint8");
-  if (out != "uint8" && out != "float32")
-    return InvalidModel(cat(v.where(), "attribute 'output' = '", out, "' must be 'uint8' or 'float32'"));
-  s.float_out = out == "float32";
-  QgemmEpilogue& ep = s.ep;
-  ep.out = s.float_out ? QOutType::kF32 : QOutType::kU8;
-  ep.relu = v.node.attr_int("relu", 0) != 0;
-  ep.out_zp = static_cast<int32_t>(v.node.attr_int("y_zero_point", 0));
-  ep.out_min = static_cast<int32_t>(v.node.attr_int("y_min", 0));
-  ep.out_max = static_cast<int32_t>(v.node.attr_int("y_max", 255));
-  SYNET_RETURN_IF_ERROR(check_range(v, "y_zero_point", ep.out_zp, 0, 255));
-  SYNET_RETURN_IF_ERROR(check_range(v, "y_min", ep.out_min, 0, 255));
-  SYNET_RETURN_IF_ERROR(check_range(v, "y_max", ep.out_max, ep.out_min, 255));
-  if (v.input(4) != nullptr) {
-    if (s.float_out) return Unsupported(cat(v.where(), "a residual needs output = 'uint8'"));
-    if (v.input(4)->shape != s.out)
-      return InvalidModel(cat(v.where(), "residual '", v.input(4)->name, "' has shape ", v.input(4)->shape.to_string(),
-                              "; it must equal the output shape ", s.out.to_string()));
-    ep.res_zp = static_cast<int32_t>(v.node.attr_int("residual_zero_point", 0));
-    ep.res_scale = v.node.attr_float("residual_scale", 0.f);
-    SYNET_RETURN_IF_ERROR(check_range(v, "residual_zero_point", ep.res_zp, 0, 255));
-    if (!std::isfinite(ep.res_scale))
-      return InvalidModel(cat(v.where(), "attribute 'residual_scale' = ", ep.res_scale, " is not finite"));
-  }
+  SYNET_ASSIGN_OR_RETURN(static_cast<QEpilogueSpec&>(s), parse_requant(v, s.features, s.out));
   return s;
 }
 
