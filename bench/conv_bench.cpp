@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "bench_main.h"
+#include "bench_layers.h"
 #include "fma_peak.h"
 #include "platform/cpu_features.h"
 #include "graph.h"
@@ -25,33 +26,10 @@ namespace {
 
 FmaPeak g_peak;
 
-struct Layer {
-  const char* name;
-  int64_t c, h, w, oc, k, stride, dil, group;
-};
-
-// The layers KERNEL-ANCHORS.md measures oneDNN and XNNPACK on.
-constexpr Layer kLayers[] = {
-    {"psp_bottleneck_3x3_4096to512_30x40", 4096, 30, 40, 512, 3, 1, 1, 1},
-    {"layer3_3x3_256_dil2_30x40", 256, 30, 40, 256, 3, 1, 2, 1},
-    {"layer3_3x3_256_dil1_30x40", 256, 30, 40, 256, 3, 1, 1, 1},
-    {"layer4_3x3_512_dil4_30x40", 512, 30, 40, 512, 3, 1, 4, 1},
-    {"conv1x1_1024to256_30x40", 1024, 30, 40, 256, 1, 1, 1, 1},
-    {"stem_7x7s2_3to64_240x320", 3, 240, 320, 64, 7, 2, 1, 1},
-    {"depthwise_3x3_960_15x20", 960, 15, 20, 960, 3, 1, 1, 960},
-    {"resnet_layer1_3x3_64_56x56", 64, 56, 56, 64, 3, 1, 1, 1},
-    {"resnet_layer3_1x1_1024to256_14x14", 1024, 14, 14, 256, 1, 1, 1, 1},
-    {"resnet_layer3_3x3_256_14x14", 256, 14, 14, 256, 3, 1, 1, 1},
-    {"resnet_layer4_3x3_512_7x7", 512, 7, 7, 512, 3, 1, 1, 1},
-    {"resnet_layer4_1x1_512to2048_7x7", 512, 7, 7, 2048, 1, 1, 1, 1},
-};
-
-
 void BM_Conv(benchmark::State& state, Layer l, IsaLevel isa) {
   const int threads = static_cast<int>(state.range(0));
-  const int64_t pad = l.dil * (l.k - 1) / 2;
-  const int64_t oh = (l.h + 2 * pad - l.dil * (l.k - 1) - 1) / l.stride + 1;
-  const int64_t ow = (l.w + 2 * pad - l.dil * (l.k - 1) - 1) / l.stride + 1;
+  const ConvParams cp = conv_params(l);
+  const int64_t pad = cp.pad_top, oh = cp.out_h, ow = cp.out_w;
   std::mt19937 rng(1);
   std::uniform_real_distribution<float> d(-1.f, 1.f);
   auto rand_vec = [&](int64_t n) {
@@ -121,7 +99,7 @@ void BM_Conv(benchmark::State& state, Layer l, IsaLevel isa) {
 }
 
 void register_all() {
-  for (const Layer& l : kLayers)
+  for (const Layer& l : kBenchLayers)
     for (IsaLevel isa : {IsaLevel::kAvx512, IsaLevel::kAvx2, IsaLevel::kNeon}) {
       if (!isa_supported(isa, cpu_features())) continue;
       const std::string name = std::string("conv/") + l.name + "/" + isa_name(isa);

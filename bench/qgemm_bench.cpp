@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_layers.h"
 #include "bench_main.h"
 #include "common/qconv.h"
 #include "common/qgemm.h"
@@ -36,20 +37,6 @@ namespace {
 
 FmaPeak g_peak;
 DotPeak g_dot;
-
-struct Layer {
-  const char* name;
-  int64_t c, h, w, oc, k, stride, dil, group;
-};
-
-constexpr Layer kConvs[] = {
-    {"psp_bottleneck_3x3_4096to512_30x40", 4096, 30, 40, 512, 3, 1, 1, 1},
-    {"layer3_3x3_256_dil2_30x40", 256, 30, 40, 256, 3, 1, 2, 1},
-    {"layer4_3x3_512_dil4_30x40", 512, 30, 40, 512, 3, 1, 4, 1},
-    {"conv1x1_1024to256_30x40", 1024, 30, 40, 256, 1, 1, 1, 1},
-    {"stem_7x7s2_3to64_240x320", 3, 240, 320, 64, 7, 2, 1, 1},
-    {"depthwise_3x3_960_15x20", 960, 15, 20, 960, 3, 1, 1, 960},
-};
 
 struct Gemm {
   const char* name;
@@ -82,22 +69,6 @@ double best_ms(Fn&& fn, int runs) {
     best = std::min(best, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
   }
   return best;
-}
-
-ConvParams conv_params(const Layer& l) {
-  ConvParams p;
-  p.in_c = l.c;
-  p.in_h = l.h;
-  p.in_w = l.w;
-  p.out_c = l.oc;
-  p.kernel_h = p.kernel_w = l.k;
-  p.stride_h = p.stride_w = l.stride;
-  p.dilation_h = p.dilation_w = l.dil;
-  p.pad_top = p.pad_left = l.dil * (l.k - 1) / 2;
-  p.group = l.group;
-  p.out_h = (l.h + 2 * p.pad_top - l.dil * (l.k - 1) - 1) / l.stride + 1;
-  p.out_w = (l.w + 2 * p.pad_left - l.dil * (l.k - 1) - 1) / l.stride + 1;
-  return p;
 }
 
 // FP32 time of the layer through the Conv op's create() (the algorithm the
@@ -330,7 +301,7 @@ void register_all() {
   for (const Variant& v : vars) {
     const std::string uk = qgemm_ukernel(v.isa, &cpu_features(), v.allow_dot).name;
     const std::string tag = uk.substr(uk.rfind("__") + 2);
-    for (const Layer& l : kConvs)
+    for (const Layer& l : kBenchLayers)
       benchmark::RegisterBenchmark(("qconv/" + std::string(l.name) + "/" + tag).c_str(), BM_QConv, l, v)
           ->Arg(1)
           ->Arg(2)
