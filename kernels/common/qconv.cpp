@@ -5,6 +5,7 @@
 #include "common/qconv_im2col.h"
 #include "common/qdepthwise.h"
 #include "ref/qconv_ref.h"
+#include "ref/qwindow_ref.h"
 #include "str_cat.h"
 #include "thread_pool.h"
 
@@ -104,6 +105,7 @@ void qconv_run(const QConv& conv, const uint8_t* x, const QgemmEpilogue& ep, voi
       const uint8_t* xg = x + (n * p.in_c + g * icg) * plane;
       const QgemmEpilogue e = group_epilogue(p, ep, n, g);
       QIm2colSource src{&p, xg, static_cast<uint8_t>(conv.in_zp)};
+      QgemmWindowB win;
       QgemmB b;
       if (conv.algo == QConvAlgo::kPointwise) {
         b.data = xg;
@@ -111,6 +113,11 @@ void qconv_run(const QConv& conv, const uint8_t* x, const QgemmEpilogue& ep, voi
       } else {
         b.pack = qim2col_pack_rows;
         b.pack_ctx = &src;
+        if (qwindow_eligible(p)) {
+          win = {xg, icg, p.in_h, p.in_w, p.kernel_w, p.kernel_h * p.kernel_w, p.dilation_h, p.dilation_w,
+                 p.pad_top, p.pad_left, static_cast<uint8_t>(conv.in_zp)};
+          b.window = &win;
+        }
       }
       qgemm_run(conv.plan, conv.weights[static_cast<size_t>(g)], b, e, scratch, pool);
     }

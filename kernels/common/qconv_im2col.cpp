@@ -124,6 +124,10 @@ void qim2col_pack_rows(const void* source, int64_t col0, int64_t k0, int64_t kc,
         } else if (!t.row_ok) {
           fill_short(dj, s.pad, g.len);
         } else {
+          // The next panel reads the nr bytes after these from the same
+          // planes; 512+ planes are too many streams for the hardware
+          // prefetcher, so fetch them now, a whole M sweep ahead of use.
+          __builtin_prefetch(xc + t.src + t.t1 + nr);
           for (int64_t q = 0; q < t.t0; ++q) dj[q] = s.pad;
           copy_short(dj + t.t0, xc + t.src + t.t0, t.t1 - t.t0);
           for (int64_t q = t.t1; q < g.len; ++q) dj[q] = s.pad;

@@ -69,7 +69,8 @@ inline int interleave16(const uint8_t* const r[4], int valid, uint8_t x, uint8_t
 
 // [g][nr][4] from rows k of `src` (element (k, j) at src[k*ld + j]); rows at
 // or past kc and columns at or past `valid` become 0.
-void interleave_rows(const uint8_t* src, int64_t ld, int64_t kc, int valid, int nr, uint8_t x, uint8_t* dst) {
+void interleave_rows(const uint8_t* src, int64_t ld, int64_t kc, int valid, int nr, uint8_t x, uint8_t* dst,
+                     bool prefetch_next) {
   const int64_t groups = ceil_div(kc, 4);
   for (int64_t g = 0; g < groups; ++g) {
     const uint8_t* r[4];
@@ -80,6 +81,10 @@ void interleave_rows(const uint8_t* src, int64_t ld, int64_t kc, int valid, int 
     }
     uint8_t* d = dst + g * nr * 4;
     if (present[3]) {
+      // Rows of a raw [K][N] B are K separate streams: fetch the next
+      // panel's bytes of each while this one is packed (see qim2col).
+      if (prefetch_next)
+        for (int q = 0; q < 4; ++q) __builtin_prefetch(r[q] + nr + 63);
       for (int j = interleave16(r, valid, x, d); j < valid; ++j) {
         d[4 * j + 0] = r[0][j] ^ x;
         d[4 * j + 1] = r[1][j] ^ x;
@@ -115,13 +120,15 @@ void pack_b_panel(const QgemmPlan& plan, const QgemmB& b, int64_t col0, int64_t 
   const int nr = plan.uk.nr;
   const int valid = static_cast<int>(std::clamp<int64_t>(plan.n - col0, 0, nr));
   const uint8_t x = plan.uk.b_xor;
-  if (b.pack != nullptr) {
+  if (b.window != nullptr && plan.uk.pack_window != nullptr) {
+    plan.uk.pack_window(*b.window, col0, k0, kc, nr, x, dst);
+  } else if (b.pack != nullptr) {
     b.pack(b.pack_ctx, col0, k0, kc, nr, rows);
-    interleave_rows(rows, nr, kc, valid, nr, x, dst);
+    interleave_rows(rows, nr, kc, valid, nr, x, dst, false);
   } else if (b.trans) {
     interleave_trans(b.data + col0 * b.ld + k0, b.ld, kc, valid, nr, x, dst);
   } else {
-    interleave_rows(b.data + k0 * b.ld + col0, b.ld, kc, valid, nr, x, dst);
+    interleave_rows(b.data + k0 * b.ld + col0, b.ld, kc, valid, nr, x, dst, true);
   }
 }
 

@@ -43,6 +43,7 @@ const QgemmUkernel& qgemm_ukernel_avx512_vnni();  // kernels/avx512/qgemm_avx512
 const QgemmUkernel& qgemm_ukernel_avx512bw();     // same file, pmaddwd
 const QgemmUkernel& qgemm_ukernel_avx2();         // kernels/avx2/qgemm_avx2.cpp
 const QgemmUkernel& qgemm_ukernel_avx_vnni();     // kernels/avx2/qgemm_avx_vnni.cpp (-mavxvnni)
+QgemmWindowPackFn qgemm_window_pack_avx512();     // kernels/avx512/qwindow_pack_avx512.cpp (nr % 16 == 0, <= 64)
 #endif
 #if defined(SYNET_HAVE_NEON_KERNELS)
 const QgemmUkernel& qgemm_ukernel_neon();     // kernels/neon/qgemm_neon.cpp
@@ -105,6 +106,9 @@ struct QgemmB {
   bool trans = false;
   QgemmPackBFn pack = nullptr;  // when set, used instead of data
   const void* pack_ctx = nullptr;
+  // When set and the micro-kernel's set has a window packer, used instead of
+  // `pack` (which must describe the same B for the other sets).
+  const QgemmWindowB* window = nullptr;
 };
 
 // Never allocates; scratch holds plan.scratch_bytes() (64-byte aligned).

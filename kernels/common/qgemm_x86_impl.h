@@ -218,6 +218,15 @@ void ukernel_madd(int64_t k4, const void* a_, const uint8_t* b, int32_t* acc, bo
 // The epilogue of ref/qgemm_ref.h over one int32 tile, kL columns at a time.
 void tile_epilogue(const int32_t* acc, int acc_ld, const int32_t* row_offset, int64_t row0, int64_t col0, int m,
                    int n, const QgemmEpilogue& ep) {
+  // The driver's next tile is the next m rows of the same columns. Its
+  // residual rows (the block input, written long before and out of L2) miss
+  // the caches and stalled this loop: fetch them during the next kernel call.
+  if (ep.residual != nullptr && ep.out == QOutType::kU8)
+    for (int i = 0; i < m; ++i) {
+      const uint8_t* next = ep.residual + (row0 + m + i) * ep.ld_residual + col0;
+      _mm_prefetch(reinterpret_cast<const char*>(next), _MM_HINT_T0);
+      _mm_prefetch(reinterpret_cast<const char*>(next + n - 1), _MM_HINT_T0);
+    }
   for (int i = 0; i < m; ++i) {
     const int64_t r = row0 + i;
     const QVec::I off = QVec::set1(row_offset[i]);

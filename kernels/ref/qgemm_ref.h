@@ -114,6 +114,12 @@ using QgemmTileEpilogueFn = void (*)(const int32_t* acc, int acc_ld, const int32
 // the same layouts, zero-extended for kS16x4, XOR b_xor as B would be) and
 // the B panel int8 weights; fn_linear computes the same tile sums, and
 // epilogue_linear takes the correction and scale / bias per column.
+// Packs the B panel of a stride-1 convolution straight from the image
+// (ref/qwindow_ref.h); a set that has one sets QgemmUkernel::pack_window.
+struct QgemmWindowB;
+using QgemmWindowPackFn = void (*)(const QgemmWindowB& b, int64_t col0, int64_t k0, int64_t kc, int nr,
+                                   uint8_t b_xor, uint8_t* dst);
+
 struct QgemmUkernel {
   QgemmUkernelFn fn = nullptr;
   QgemmTileEpilogueFn epilogue = nullptr;
@@ -123,6 +129,7 @@ struct QgemmUkernel {
   const char* name = "";  // qgemm_u8s8_<MR>x<NR>__<isa>
   QgemmUkernelFn fn_linear = nullptr;
   QgemmTileEpilogueFn epilogue_linear = nullptr;
+  QgemmWindowPackFn pack_window = nullptr;  // nullptr: the driver gathers rows, then interleaves
 };
 
 // Portable micro-kernel (4 x 16, kS8x4), the model for the SIMD kernels.

@@ -41,8 +41,10 @@ int64_t out_dim(int64_t in, int64_t k, int64_t s, int64_t d, int64_t pad0, int64
 }
 
 // kind: 0 u8, 1 u8 + ReLU clamp, 2 u8 + residual, 3 f32, 4 f32 + ReLU.
+// extra_bottom: bottom padding beyond `pad` (0: the "same" convolutions of
+// the models, which take the window packer of ref/qwindow_ref.h).
 Case make(int64_t batch, int64_t c, int64_t h, int64_t wd, int64_t oc, int64_t k, int64_t stride, int64_t dil,
-          int64_t pad, int64_t group, int32_t in_zp, int kind, std::mt19937& rng) {
+          int64_t pad, int64_t group, int32_t in_zp, int kind, std::mt19937& rng, int64_t extra_bottom = 1) {
   Case t;
   ConvParams& p = t.p;
   p.batch = batch;
@@ -56,7 +58,7 @@ Case make(int64_t batch, int64_t c, int64_t h, int64_t wd, int64_t oc, int64_t k
   p.pad_top = p.pad_left = pad;
   p.group = group;
   // Asymmetric bottom/right padding (pad + 1) exercises the edge runs.
-  p.out_h = out_dim(h, k, stride, dil, pad, pad + (pad > 0 ? 1 : 0));
+  p.out_h = out_dim(h, k, stride, dil, pad, pad + (pad > 0 ? extra_bottom : 0));
   p.out_w = out_dim(wd, k, stride, dil, pad, pad);
   t.in_zp = in_zp;
   std::uniform_int_distribution<int> bd(0, 255), wdist(-127, 127);
@@ -155,6 +157,26 @@ TEST(QconvKernels, PointwiseAndImplicitFixedShapes) {
     check(v, make(1, 3, 23, 29, 16, 7, 2, 1, 3, 1, 0, 4, rng), 1, "qconv_implicit");     // the stem
     check(v, make(2, 12, 9, 9, 18, 3, 2, 1, 1, 3, 128, 2, rng), 3, "qconv_implicit");    // groups
     check(v, make(1, 300, 6, 7, 9, 3, 1, 1, 1, 1, 90, 0, rng), 1, "qconv_implicit");     // K = 2700: split K
+  }
+}
+
+// Stride 1, output as large as the input, in_c / group % 4 == 0: the B panel
+// is a masked window of each plane (AVX-512) instead of a row gather. Planes
+// narrower and shorter than a panel (a panel spans many rows), pixel counts
+// that leave a partial last panel, a single pixel, dilations 1, 2, 4, 5x5,
+// split K, groups, every output form and zero points that make the pad matter.
+TEST(QconvKernels, SameSizeStrideOneShapes) {
+  std::mt19937 rng(4);
+  for (const Variant& v : variants()) {
+    check(v, make(1, 16, 30, 40, 24, 3, 1, 1, 1, 1, 200, 2, rng, 0), 3, "qconv_implicit");
+    check(v, make(1, 8, 7, 13, 19, 3, 1, 2, 2, 1, 255, 0, rng, 0), 1, "qconv_implicit");
+    check(v, make(1, 12, 15, 17, 16, 3, 1, 4, 4, 1, 77, 1, rng, 0), 3, "qconv_implicit");
+    check(v, make(1, 4, 5, 3, 9, 3, 1, 1, 1, 1, 128, 3, rng, 0), 1, "qconv_implicit");
+    check(v, make(1, 4, 1, 1, 7, 3, 1, 1, 1, 1, 31, 4, rng, 0), 1, "qconv_implicit");
+    check(v, make(2, 20, 9, 11, 13, 5, 1, 1, 2, 1, 3, 2, rng, 0), 3, "qconv_implicit");
+    check(v, make(1, 16, 6, 9, 10, 3, 1, 1, 1, 2, 250, 0, rng, 0), 3, "qconv_implicit");  // groups of 8
+    check(v, make(1, 400, 5, 7, 9, 3, 1, 1, 1, 1, 90, 2, rng, 0), 1, "qconv_implicit");   // K = 3600: split K
+    check(v, make(1, 24, 3, 30, 11, 3, 1, 1, 0, 1, 140, 0, rng, 0), 1, "qconv_implicit");  // no padding: out_h < in_h
   }
 }
 
