@@ -58,7 +58,17 @@ struct QVec {
   static I load_u8(const uint8_t* p, int n) {
     return _mm512_maskz_cvtepu8_epi32(kAll, _mm_maskz_loadu_epi8(mask(n), p));
   }
-  static void store_u8(uint8_t* p, I v, int n) { _mm512_mask_cvtepi32_storeu_epi8(p, mask(n), v); }
+  // Narrow in a register, then a plain or byte-masked store: the masked
+  // memory form of vpmovdb is microcoded on AMD Zen and was 30 % of the
+  // epilogue's time there.
+  static void store_u8(uint8_t* p, I v, int n) {
+    const __m128i b = _mm512_maskz_cvtepi32_epi8(kAll, v);
+    if (n == kLanes) {
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(p), b);
+    } else {
+      _mm_mask_storeu_epi8(p, mask(n), b);
+    }
+  }
   static F cvt(I a) { return _mm512_maskz_cvtepi32_ps(kAll, a); }
   static I cvt_nearest(F a) { return _mm512_maskz_cvtps_epi32(kAll, a); }  // MXCSR: round to nearest even
   static F set1f(float x) { return _mm512_set1_ps(x); }

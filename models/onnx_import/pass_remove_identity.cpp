@@ -3,7 +3,39 @@
 
 namespace synet {
 
+namespace {
+
+// A Pad whose constant pads are all zero copies its input unchanged, in any
+// mode. Exporters emit these: the PSP head's adaptive pools pad the map to a
+// multiple of the bin count, which at 30x40 is already one, so
+// lort_r50_psp copied 2048x30x40 floats three times for nothing.
+bool is_zero_pad(const Graph& g, const Node& node) {
+  if (node.op != OpType::kPad || node.inputs.empty() || node.outputs.size() != 1 || node.inputs[0] < 0) return false;
+  if (node.inputs.size() == 1) {  // opset < 11: pads is an attribute
+    for (int64_t v : node.attr_ints("pads"))
+      if (v != 0) return false;
+  } else {
+    if (node.inputs[1] < 0) return false;
+    const TensorInfo& pads = g.tensors[static_cast<size_t>(node.inputs[1])];
+    if (!pads.is_constant() || pads.dtype != DType::kInt64 || pads.data == nullptr) return false;
+    const int64_t n = pads.shape.numel();
+    for (int64_t k = 0; k < n; ++k)
+      if (pads.as<int64_t>()[k] != 0) return false;
+  }
+  const TensorInfo& in = g.tensors[static_cast<size_t>(node.inputs[0])];
+  const TensorInfo& out = g.tensors[static_cast<size_t>(node.outputs[0])];
+  return in.shape == out.shape && in.dtype == out.dtype;
+}
+
+}  // namespace
+
 Status remove_identity(Graph& g) {
+  for (Node& node : g.nodes)
+    if (is_zero_pad(g, node)) {
+      node.op = OpType::kIdentity;
+      node.inputs.resize(1);
+      node.attrs.clear();
+    }
   std::vector<uint8_t> remove(g.nodes.size(), 0);
   for (size_t i = 0; i < g.nodes.size(); ++i) {
     Node& node = g.nodes[i];

@@ -15,7 +15,8 @@ namespace synet {
 // node). Folded nodes are removed.
 Status resolve_shapes_and_fold(Graph& g);
 
-// Identity (and inference-mode Dropout, imported as Identity) removed.
+// Identity (and inference-mode Dropout, imported as Identity) removed, and
+// Pad with constant all-zero pads, which is one.
 Status remove_identity(Graph& g);
 // BatchNormalization after a Conv folded into the Conv's weight and bias.
 Status fold_batchnorm(Graph& g);

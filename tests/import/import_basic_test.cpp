@@ -345,6 +345,22 @@ TEST(ImportBasic, IdentityFeedingGraphOutputKeepsOutputName) {
   EXPECT_EQ(g->tensors[static_cast<size_t>(g->outputs[1])].name, "copy");
 }
 
+TEST(ImportBasic, ZeroPadIsRemovedAndARealPadStays) {
+  OnnxBuilder b;
+  b.input("x", {1, 2, 3, 4});
+  b.init_i64("zeros", {8}, {0, 0, 0, 0, 0, 0, 0, 0});
+  b.init_i64("ones", {8}, {0, 0, 1, 1, 0, 0, 1, 1});
+  b.node("Pad", {"x", "zeros"}, {"same"});
+  b.node("Relu", {"same"}, {"r"});
+  b.node("Pad", {"r", "ones"}, {"y"});
+  b.output("y");
+  auto g = b.import();
+  ASSERT_TRUE(g.ok()) << g.status().to_string();
+  EXPECT_EQ(op_names(*g), (std::vector<std::string>{"Relu", "Pad"}));
+  EXPECT_EQ(g->nodes[0].inputs[0], g->inputs[0]);
+  EXPECT_EQ(g->tensors[static_cast<size_t>(g->outputs[0])].shape.to_string(), "1x2x5x6");
+}
+
 TEST(ImportBasic, ConstantOfShapeValueBecomesScalarAttrs) {
   OnnxBuilder b;
   b.input("x", {2, 3});
