@@ -9,7 +9,7 @@ target_link_libraries(synet_calibration PUBLIC synet_runtime)
 synet_set_warnings(synet_calibration)
 
 if(TARGET synet_onnx_import)
-  add_library(synet_quantizer STATIC graph_quantizer.cpp linear_match.cpp)
+  add_library(synet_quantizer STATIC graph_quantizer.cpp linear_match.cpp quantize_concat.cpp)
   target_link_libraries(synet_quantizer PUBLIC synet_calibration synet_onnx_import synet_internal)
   synet_set_warnings(synet_quantizer)
   # QDQ ONNX export (`calibrate --qdq-onnx`): rewrites the ONNX ModelProto, so

@@ -6,6 +6,7 @@
 
 #include "linear_match.h"
 #include "passes.h"
+#include "quantize_concat.h"
 
 namespace synet::calib {
 
@@ -245,6 +246,10 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
       ++sum.dequantize_nodes;
     }
   }
+  // Each Concat rewritten trades one QuantizeLinear for one per input.
+  const size_t nodes_before = q.nodes.size();
+  quantize_before_concat(q);
+  sum.quantize_nodes += static_cast<int>(q.nodes.size() - nodes_before);
   SYNET_RETURN_IF_ERROR(eliminate_dead_code(q));
   SYNET_RETURN_IF_ERROR(check_graph(q).with_context("the quantized graph is invalid (a SyNeT-RT bug): "));
   if (summary) *summary = std::move(sum);
