@@ -13,14 +13,14 @@ namespace synet {
 const QgemmUkernel& qgemm_ukernel_avx512_vnni() {
   static const QgemmUkernel uk{ukernel_dot<8, 3>, tile_epilogue, 8, 48, QgemmALayout::kS8x4, 0,
                                "qgemm_u8s8_8x48__avx512vnni", ukernel_dot<8, 3, true>, tile_epilogue_cols,
-                               qgemm_window_pack_avx512()};
+                               qgemm_window_pack_avx512(),  ukernel_dot<8, 1>, 16};
   return uk;
 }
 
 const QgemmUkernel& qgemm_ukernel_avx512bw() {
   static const QgemmUkernel uk{ukernel_madd<8, 2>, tile_epilogue, 8, 32, QgemmALayout::kS16x4, 0,
                                "qgemm_u8s8_8x32__avx512bw", ukernel_madd<8, 2, true>, tile_epilogue_cols,
-                               qgemm_window_pack_avx512()};
+                               qgemm_window_pack_avx512(),  ukernel_madd<8, 1>, 16};
   return uk;
 }
 

@@ -115,9 +115,9 @@ void interleave_trans(const uint8_t* src, int64_t ld, int64_t kc, int valid, int
   }
 }
 
-void pack_b_panel(const QgemmPlan& plan, const QgemmB& b, int64_t col0, int64_t k0, int64_t kc, uint8_t* rows,
-                  uint8_t* dst) {
-  const int nr = plan.uk.nr;
+// One [kc/4][nr][4] panel; nr is the kernel's NR or, for the tail panel, nr_tail.
+void pack_b_panel(const QgemmPlan& plan, const QgemmB& b, int64_t col0, int64_t k0, int64_t kc, int nr,
+                  uint8_t* rows, uint8_t* dst) {
   const int valid = static_cast<int>(std::clamp<int64_t>(plan.n - col0, 0, nr));
   const uint8_t x = plan.uk.b_xor;
   if (b.window != nullptr && plan.uk.pack_window != nullptr) {
@@ -150,15 +150,18 @@ void compute_range(const QgemmPlan& plan, const QgemmWeights& w, const QgemmB& b
     for (int64_t pm0 = p0; pm0 < p1; pm0 += mc_panels) {
       const int64_t pm1 = std::min(p1, pm0 + mc_panels);
       for (int64_t q = q0; q < q1; ++q) {
-        pack_b_panel(plan, b, q * nr, k0, kc, rows, panel);
         const int n_valid = static_cast<int>(std::min<int64_t>(nr, n - q * nr));
+        const bool tail = plan.uk.fn_tail != nullptr && n_valid <= plan.uk.nr_tail;
+        const int pnr = tail ? plan.uk.nr_tail : nr;  // the tile is [mr][pnr]
+        const QgemmUkernelFn fn = tail ? plan.uk.fn_tail : plan.uk.fn;
+        pack_b_panel(plan, b, q * nr, k0, kc, pnr, rows, panel);
         for (int64_t p = pm0; p < pm1; ++p) {
           const std::byte* a = w.packed.data() + (p * a_panel_elems + (k0 / 4) * mr * 4) * esize;
           int32_t* tile = split ? acc + (q * m_panels + p) * mr * nr : own_tile;
-          plan.uk.fn(ceil_div(kc, 4), a, panel, tile, !first);
+          fn(ceil_div(kc, 4), a, panel, tile, !first);
           if (last) {
             const int m_valid = static_cast<int>(std::min<int64_t>(mr, m - p * mr));
-            plan.uk.epilogue(tile, nr, w.row_offset.data() + p * mr, p * mr, q * nr, m_valid, n_valid, ep);
+            plan.uk.epilogue(tile, pnr, w.row_offset.data() + p * mr, p * mr, q * nr, m_valid, n_valid, ep);
           }
         }
       }
@@ -287,8 +290,10 @@ void qgemm_run(const QgemmPlan& plan, const QgemmWeights& w, const QgemmB& b, co
   const int64_t m_panels = ceil_div(plan.m, plan.uk.mr), n_panels = ceil_div(plan.n, plan.uk.nr);
   const int pool_threads = pool != nullptr ? pool->num_threads() : 1;
   const int64_t t_count = std::max(1, std::min(plan.threads, pool_threads));
-  // Split the wider dimension so every thread gets whole panels.
-  const bool split_n = n_panels >= t_count || n_panels >= m_panels;
+  // Split N panels when there are many (B is packed once); a few panels (a
+  // small map, often with a narrow tail panel) would share out unevenly, so
+  // then each thread takes its M panels across all of N.
+  const bool split_n = n_panels >= 8 * t_count || m_panels < 2 * t_count;
   auto* base = static_cast<std::byte*>(scratch);
   int32_t* acc = plan.split_k() ? reinterpret_cast<int32_t*>(base) : nullptr;
   std::byte* slots = base + (plan.split_k() ? qgemm_acc_bytes(plan) : 0);

@@ -130,6 +130,11 @@ struct QgemmUkernel {
   QgemmUkernelFn fn_linear = nullptr;
   QgemmTileEpilogueFn epilogue_linear = nullptr;
   QgemmWindowPackFn pack_window = nullptr;  // nullptr: the driver gathers rows, then interleaves
+  // A narrower kernel (same MR and layouts, NR = nr_tail) for the last N
+  // panel when at most nr_tail of its columns are real: a 7x7 map has 49
+  // pixels, one full 48-wide panel and one of a single pixel.
+  QgemmUkernelFn fn_tail = nullptr;
+  int nr_tail = 0;
 };
 
 // Portable micro-kernel (4 x 16, kS8x4), the model for the SIMD kernels.
