@@ -3,9 +3,34 @@
 #include <algorithm>
 #include <cstring>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#elif defined(__aarch64__)
+#include <arm_neon.h>
+#endif
+
 namespace synet {
 
 namespace {
+
+// d[t] = s[2t] for t in [t0, t1), where s[0 .. avail) may be read: the
+// stride-2 layers (stems, each stage's first block) gather every other byte,
+// 16 at a time with the baseline SIMD of each architecture (SSE2: keep the
+// low byte of each 16-bit pair and pack; NEON: vld2 de-interleaves).
+void copy_stride2(uint8_t* d, const uint8_t* s, int64_t t0, int64_t t1, int64_t avail) {
+  int64_t t = t0;
+#if defined(__SSE2__)
+  const __m128i low = _mm_set1_epi16(0x00FF);
+  for (; t + 16 <= t1 && 2 * t + 32 <= avail; t += 16) {
+    const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(s + 2 * t));
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(s + 2 * t + 16));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(d + t), _mm_packus_epi16(_mm_and_si128(a, low), _mm_and_si128(b, low)));
+  }
+#elif defined(__aarch64__)
+  for (; t + 16 <= t1 && 2 * t + 32 <= avail; t += 16) vst1q_u8(d + t, vld2q_u8(s + 2 * t).val[0]);
+#endif
+  for (; t < t1; ++t) d[t] = s[2 * t];
+}
 
 // d[t] = x[iy][ix0 + t*stride] for t < len, or the pad value outside the image.
 void gather_segment(const uint8_t* plane, int64_t in_h, int64_t in_w, int64_t iy, int64_t ix0, int64_t stride,
@@ -23,6 +48,10 @@ void gather_segment(const uint8_t* plane, int64_t in_h, int64_t in_w, int64_t iy
   if (t0 > 0) std::memset(d, pad, static_cast<size_t>(t0));
   if (stride == 1) {
     if (t1 > t0) std::memcpy(d + t0, row + ix0 + t0, static_cast<size_t>(t1 - t0));
+  } else if (stride == 2 && t1 > t0) {
+    // From the first column read, so no pointer before the row is formed.
+    const int64_t first = ix0 + 2 * t0;
+    copy_stride2(d + t0, row + first, 0, t1 - t0, in_w - first);
   } else {
     for (int64_t t = t0; t < t1; ++t) d[t] = row[ix0 + t * stride];
   }

@@ -180,6 +180,19 @@ TEST(QconvKernels, SameSizeStrideOneShapes) {
   }
 }
 
+// Stride 2 over rows wide enough for the gatherer's 16-byte every-other-byte
+// copies (and their scalar ends, and the row's last bytes): the 7x7 stem,
+// 3x3 and 1x1 downsampling.
+TEST(QconvKernels, WideStrideTwoRows) {
+  std::mt19937 rng(5);
+  for (const Variant& v : variants()) {
+    check(v, make(1, 3, 11, 97, 16, 7, 2, 1, 3, 1, 128, 0, rng), 3, "qconv_implicit");
+    check(v, make(1, 8, 6, 70, 12, 3, 2, 1, 1, 1, 201, 2, rng), 1, "qconv_implicit");
+    check(v, make(1, 16, 5, 66, 24, 1, 2, 1, 0, 1, 9, 3, rng), 3, "qconv_implicit");
+    check(v, make(1, 4, 4, 130, 8, 3, 2, 2, 2, 1, 255, 1, rng), 1, "qconv_implicit");
+  }
+}
+
 TEST(QconvKernels, DepthwiseFixedShapes) {
   std::mt19937 rng(2);
   for (const Variant& v : variants()) {
