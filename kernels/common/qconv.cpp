@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "common/qconv_im2col.h"
+#include "common/qconv_s2d.h"
 #include "common/qdepthwise.h"
 #include "ref/qconv_ref.h"
 #include "ref/qwindow_ref.h"
@@ -21,6 +22,7 @@ const char* algo_name(QConvAlgo a) {
     case QConvAlgo::kPointwise: return "qconv_1x1";
     case QConvAlgo::kImplicit: return "qconv_implicit";
     case QConvAlgo::kDepthwise: return "qconv_dw3x3";
+    case QConvAlgo::kSpaceToDepth: return "qconv_s2d";
   }
   return "qconv";
 }
@@ -41,6 +43,8 @@ QgemmEpilogue group_epilogue(const ConvParams& p, const QgemmEpilogue& ep, int64
 
 size_t QConv::scratch_bytes() const {
   if (algo == QConvAlgo::kDepthwise) return qdepthwise3x3_scratch_bytes(p, threads);
+  // kSpaceToDepth: the rearranged image after the GEMM's scratch, which must stay 64-byte aligned.
+  if (algo == QConvAlgo::kSpaceToDepth) return (plan.scratch_bytes() + 63) / 64 * 64 + qconv_s2d_bytes(p);
   return plan.scratch_bytes();
 }
 
@@ -75,6 +79,23 @@ Status qconv_create(const ConvParams& p, const int8_t* w, int32_t in_zp, IsaLeve
     *out = std::move(c);
     return Status::Ok();
   }
+  if (qconv_s2d_eligible(p)) {
+    c.algo = QConvAlgo::kSpaceToDepth;
+    c.s2d = qconv_s2d_params(p);
+    const std::vector<int8_t> w2 = qconv_s2d_weights(p, w);
+    const int64_t k2 = c.s2d.in_c * c.s2d.kernel_h * c.s2d.kernel_w;
+    c.plan = qgemm_plan(isa, cpu, p.out_c, c.s2d.out_h * c.s2d.out_w, k2, c.threads, allow_dot);
+    // (kh, kw, c) order, as for kImplicit.
+    const int64_t taps = c.s2d.kernel_h * c.s2d.kernel_w;
+    std::vector<int8_t> w_tap(static_cast<size_t>(p.out_c * k2));
+    for (int64_t o = 0; o < p.out_c; ++o)
+      for (int64_t ci = 0; ci < c.s2d.in_c; ++ci)
+        for (int64_t t = 0; t < taps; ++t)
+          w_tap[static_cast<size_t>(o * k2 + t * c.s2d.in_c + ci)] = w2[static_cast<size_t>(o * k2 + ci * taps + t)];
+    c.weights.push_back(qgemm_pack_weights(c.plan, w_tap.data(), k2, in_zp));
+    *out = std::move(c);
+    return Status::Ok();
+  }
   c.algo = pointwise ? QConvAlgo::kPointwise : QConvAlgo::kImplicit;
   c.plan = qgemm_plan(isa, cpu, ocg, p.out_h * p.out_w, k, c.threads, allow_dot);
   // The implicit GEMM's K order is (kh, kw, c) (common/qconv_im2col.h).
@@ -100,6 +121,22 @@ void qconv_run(const QConv& conv, const uint8_t* x, const QgemmEpilogue& ep, voi
   }
   const int64_t icg = p.in_c / p.group;
   const int64_t plane = p.in_h * p.in_w;
+  if (conv.algo == QConvAlgo::kSpaceToDepth) {
+    const ConvParams& q = conv.s2d;
+    auto* xs = static_cast<uint8_t*>(scratch) + (conv.plan.scratch_bytes() + 63) / 64 * 64;
+    for (int64_t n = 0; n < p.batch; ++n) {
+      qconv_s2d_input(p, x + n * p.in_c * plane, static_cast<uint8_t>(conv.in_zp), xs, pool);
+      QIm2colSource src{&q, xs, static_cast<uint8_t>(conv.in_zp)};
+      QgemmWindowB win{xs, q.in_c, q.in_h, q.in_w, q.kernel_w, q.kernel_h * q.kernel_w, 1, 1,
+                       q.pad_top, q.pad_left, static_cast<uint8_t>(conv.in_zp)};
+      QgemmB b;
+      b.pack = qim2col_pack_rows;
+      b.pack_ctx = &src;
+      b.window = &win;
+      qgemm_run(conv.plan, conv.weights[0], b, qconv_image_epilogue(p, ep, n), scratch, pool);
+    }
+    return;
+  }
   for (int64_t n = 0; n < p.batch; ++n)
     for (int64_t g = 0; g < p.group; ++g) {
       const uint8_t* xg = x + (n * p.in_c + g * icg) * plane;

@@ -10,6 +10,10 @@
 //   kDepthwise:  3x3 with group == in_c == out_c (any stride, dilation and
 //                padding): a direct kernel (common/qdepthwise.h), whose int32
 //                rows go through the set's vectorised requant epilogue.
+//   kSpaceToDepth: a stride-2 stem (7x7 over 3 channels): the image is
+//                rearranged into 4x the channels at half the size, and the
+//                equivalent stride-1 convolution runs as kImplicit on it
+//                (common/qconv_s2d.h).
 // Weights are packed once here; run() never allocates (scratch_bytes()).
 #pragma once
 
@@ -24,10 +28,11 @@
 
 namespace synet {
 
-enum class QConvAlgo : uint8_t { kPointwise, kImplicit, kDepthwise };
+enum class QConvAlgo : uint8_t { kPointwise, kImplicit, kDepthwise, kSpaceToDepth };
 
 struct QConv {
   ConvParams p;
+  ConvParams s2d;  // kSpaceToDepth: the stride-1 convolution the GEMM runs (one image)
   int32_t in_zp = 0;
   QConvAlgo algo = QConvAlgo::kImplicit;
   QgemmPlan plan;                    // GEMM algorithms: one group's GEMM

@@ -11,13 +11,9 @@
 
 namespace synet {
 
-namespace {
-
-// d[t] = s[2t] for t in [t0, t1), where s[0 .. avail) may be read: the
-// stride-2 layers (stems, each stage's first block) gather every other byte,
-// 16 at a time with the baseline SIMD of each architecture (SSE2: keep the
-// low byte of each 16-bit pair and pack; NEON: vld2 de-interleaves).
-void copy_stride2(uint8_t* d, const uint8_t* s, int64_t t0, int64_t t1, int64_t avail) {
+// 16 bytes at a time with the baseline SIMD of each architecture (SSE2: keep
+// the low byte of each 16-bit pair and pack; NEON: vld2 de-interleaves).
+void qcopy_stride2(uint8_t* d, const uint8_t* s, int64_t t0, int64_t t1, int64_t avail) {
   int64_t t = t0;
 #if defined(__SSE2__)
   const __m128i low = _mm_set1_epi16(0x00FF);
@@ -31,6 +27,8 @@ void copy_stride2(uint8_t* d, const uint8_t* s, int64_t t0, int64_t t1, int64_t 
 #endif
   for (; t < t1; ++t) d[t] = s[2 * t];
 }
+
+namespace {
 
 // d[t] = x[iy][ix0 + t*stride] for t < len, or the pad value outside the image.
 void gather_segment(const uint8_t* plane, int64_t in_h, int64_t in_w, int64_t iy, int64_t ix0, int64_t stride,
@@ -51,7 +49,7 @@ void gather_segment(const uint8_t* plane, int64_t in_h, int64_t in_w, int64_t iy
   } else if (stride == 2 && t1 > t0) {
     // From the first column read, so no pointer before the row is formed.
     const int64_t first = ix0 + 2 * t0;
-    copy_stride2(d + t0, row + first, 0, t1 - t0, in_w - first);
+    qcopy_stride2(d + t0, row + first, 0, t1 - t0, in_w - first);
   } else {
     for (int64_t t = t0; t < t1; ++t) d[t] = row[ix0 + t * stride];
   }

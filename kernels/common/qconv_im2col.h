@@ -21,6 +21,10 @@ struct QIm2colSource {
   uint8_t pad = 0;             // the input zero point
 };
 
+// d[t] = s[2t] for t in [t0, t1), where s[0 .. avail) may be read: the
+// stride-2 layers (stems, each stage's first block) gather every other byte.
+void qcopy_stride2(uint8_t* d, const uint8_t* s, int64_t t0, int64_t t1, int64_t avail);
+
 // QgemmPackBFn over a QIm2colSource.
 void qim2col_pack_rows(const void* source, int64_t col0, int64_t k0, int64_t kc, int nr, uint8_t* dst);
 

@@ -154,7 +154,7 @@ TEST(QconvKernels, PointwiseAndImplicitFixedShapes) {
     check(v, make(1, 13, 10, 12, 19, 3, 1, 1, 1, 1, 255, 1, rng), 1, "qconv_implicit");  // zero point != 0: pad matters
     check(v, make(1, 8, 15, 17, 16, 3, 1, 2, 2, 1, 77, 2, rng), 3, "qconv_implicit");    // dilation 2
     check(v, make(1, 12, 20, 19, 12, 3, 1, 4, 4, 1, 200, 0, rng), 1, "qconv_implicit");  // dilation 4
-    check(v, make(1, 3, 23, 29, 16, 7, 2, 1, 3, 1, 0, 4, rng), 1, "qconv_implicit");     // the stem
+    check(v, make(1, 3, 23, 29, 16, 7, 2, 1, 3, 1, 0, 4, rng), 1, "qconv_s2d");          // the stem
     check(v, make(2, 12, 9, 9, 18, 3, 2, 1, 1, 3, 128, 2, rng), 3, "qconv_implicit");    // groups
     check(v, make(1, 300, 6, 7, 9, 3, 1, 1, 1, 1, 90, 0, rng), 1, "qconv_implicit");     // K = 2700: split K
   }
@@ -180,13 +180,32 @@ TEST(QconvKernels, SameSizeStrideOneShapes) {
   }
 }
 
+// Stride-2 stems through space-to-depth (common/qconv_s2d.h): 1-4 input
+// channels, 5x5 and 7x7, odd and even sizes (the rearranged image's last row
+// and column are padding), planes narrower than a panel, batch 2, every
+// output form, a zero point that makes the padding matter. A stem with
+// other padding, 6 channels or a 3x3 kernel keeps the gatherer.
+TEST(QconvKernels, SpaceToDepthStems) {
+  std::mt19937 rng(6);
+  for (const Variant& v : variants()) {
+    check(v, make(1, 3, 24, 32, 16, 7, 2, 1, 3, 1, 128, 0, rng, 0), 3, "qconv_s2d");
+    check(v, make(2, 3, 23, 29, 10, 7, 2, 1, 3, 1, 200, 2, rng, 0), 1, "qconv_s2d");
+    check(v, make(1, 1, 9, 70, 8, 7, 2, 1, 3, 1, 255, 1, rng, 0), 3, "qconv_s2d");
+    check(v, make(1, 4, 13, 7, 24, 5, 2, 1, 2, 1, 37, 3, rng, 0), 1, "qconv_s2d");
+    check(v, make(1, 2, 1, 1, 5, 7, 2, 1, 3, 1, 9, 4, rng, 0), 1, "qconv_s2d");
+    check(v, make(1, 3, 24, 32, 16, 7, 2, 1, 2, 1, 128, 0, rng, 0), 1, "qconv_implicit");  // pad 2
+    check(v, make(1, 6, 12, 12, 8, 7, 2, 1, 3, 1, 128, 0, rng, 0), 1, "qconv_implicit");   // 6 channels
+    check(v, make(1, 3, 12, 12, 8, 3, 2, 1, 1, 1, 128, 0, rng, 0), 1, "qconv_implicit");   // 3x3
+  }
+}
+
 // Stride 2 over rows wide enough for the gatherer's 16-byte every-other-byte
-// copies (and their scalar ends, and the row's last bytes): the 7x7 stem,
-// 3x3 and 1x1 downsampling.
+// copies (and their scalar ends, and the row's last bytes): a 7x7 stem that
+// space-to-depth does not take, 3x3 and 1x1 downsampling.
 TEST(QconvKernels, WideStrideTwoRows) {
   std::mt19937 rng(5);
   for (const Variant& v : variants()) {
-    check(v, make(1, 3, 11, 97, 16, 7, 2, 1, 3, 1, 128, 0, rng), 3, "qconv_implicit");
+    check(v, make(1, 5, 11, 97, 16, 7, 2, 1, 3, 1, 128, 0, rng), 3, "qconv_implicit");  // 5 channels: not s2d
     check(v, make(1, 8, 6, 70, 12, 3, 2, 1, 1, 1, 201, 2, rng), 1, "qconv_implicit");
     check(v, make(1, 16, 5, 66, 24, 1, 2, 1, 0, 1, 9, 3, rng), 3, "qconv_implicit");
     check(v, make(1, 4, 4, 130, 8, 3, 2, 2, 2, 1, 255, 1, rng), 1, "qconv_implicit");

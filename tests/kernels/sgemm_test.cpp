@@ -261,6 +261,21 @@ TEST_P(FastOpTest, MatMulConstantB) {
   compare(h, "matmul_f32__");
 }
 
+// A constant 2-D A shared by a batch of B (the PSP head's pooling matrices),
+// with tiny and tile-crossing M / N and a batch that does not split evenly.
+TEST_P(FastOpTest, MatMulConstantAOverABatch) {
+  std::mt19937 rng(15);
+  const std::pair<Shape, Shape> cases[] = {{{6, 30}, {1, 37, 30, 6}}, {{13, 9}, {5, 9, 50}}, {{1, 4}, {3, 4, 1}}};
+  for (const auto& [as, bs] : cases) {
+    SCOPED_TRACE(as.to_string() + " x " + bs.to_string());
+    OpHarness h;
+    h.node.op = OpType::kMatMul;
+    h.add(as, randv(static_cast<size_t>(as.numel()), rng), true);
+    h.add(bs, randv(static_cast<size_t>(bs.numel()), rng), false);
+    compare(h, "matmul_f32_const_a__");
+  }
+}
+
 TEST_P(FastOpTest, GemmConstantBTransposesAlphaBeta) {
   std::mt19937 rng(14);
   for (int variant = 0; variant < 4; ++variant) {

@@ -1,4 +1,5 @@
 // MatMul (numpy semantics: 1-D operands, broadcast batch dims) and Gemm.
+#include <algorithm>
 #include <string>
 #include <utility>
 #include <vector>
@@ -9,6 +10,7 @@
 #include "ref/gemm_ref.h"
 #include "ref/matmul_ref.h"
 #include "str_cat.h"
+#include "thread_pool.h"
 
 namespace synet::compute {
 
@@ -211,6 +213,47 @@ class PackedBGemmKernel final : public Kernel {
   std::string name_;
 };
 
+// Y[b] = A · B[b] with A a constant 2-D matrix shared by every batch item:
+// the PSP head's adaptive pooling multiplies each of 2048 channels' [30, 6]
+// map by a [6, 30] pooling matrix. A is packed once; each batch item is one
+// small packed GEMM on the thread that owns it (the reference loop ran its
+// 6-wide rows at 6 GFLOP/s).
+class ConstantAMatMulKernel final : public Kernel {
+ public:
+  ConstantAMatMulKernel(MatMulPlan plan, const SgemmPlan& gp, AlignedFloats a, int threads)
+      : plan_(std::move(plan)), gp_(gp), a_(std::move(a)), threads_(std::max(1, threads)),
+        name_(std::string("matmul_f32_const_a__") + gp.uk.name) {}
+  size_t scratch_bytes() const override { return sgemm_slot_bytes(gp_) * static_cast<size_t>(threads_); }
+  const char* name() const override { return name_.c_str(); }
+  Status run(const KernelArgs& args) override {
+    const MatMulParams& p = plan_.p;
+    const float* b = args.inputs[1].as<const float>();
+    float* y = args.outputs[0].as<float>();
+    const int64_t m_panels = (p.m + gp_.uk.mr - 1) / gp_.uk.mr, n_panels = (p.n + gp_.uk.nr - 1) / gp_.uk.nr;
+    const size_t slot_bytes = sgemm_slot_bytes(gp_);
+    const SgemmOperand a{a_.data(), 0, false, true};
+    const int t_count = std::max(1, std::min(threads_, args.pool != nullptr ? args.pool->num_threads() : 1));
+    parallel_for(args.pool, t_count, [&](int64_t t0, int64_t t1) {
+      for (int64_t t = t0; t < t1; ++t) {
+        auto* slot = static_cast<std::byte*>(args.scratch) + static_cast<size_t>(t) * slot_bytes;
+        for (int64_t bi = p.batch * t / t_count; bi < p.batch * (t + 1) / t_count; ++bi) {
+          const int64_t ob = plan_.b_offsets.empty() ? bi * p.k * p.n : plan_.b_offsets[static_cast<size_t>(bi)];
+          const SgemmOperand bv{b + ob, p.n, false, false};
+          sgemm_run_range(gp_, a, bv, y + bi * p.m * p.n, p.n, SgemmEpilogue{}, slot, 0, m_panels, 0, n_panels);
+        }
+      }
+    });
+    return {};
+  }
+
+ private:
+  MatMulPlan plan_;
+  SgemmPlan gp_;
+  AlignedFloats a_;
+  int threads_;
+  std::string name_;
+};
+
 bool constant_data(const TensorInfo* t) { return t != nullptr && t->is_constant() && t->data != nullptr; }
 
 }  // namespace
@@ -231,6 +274,13 @@ Expected<std::unique_ptr<Kernel>> matmul_create(const NodeView& v, const KernelC
     AlignedFloats packed(gp.packed_b_floats());
     sgemm_pack_b(gp, b->as<float>(), n, false, 1.f, packed.data());
     return make_kernel<PackedBGemmKernel>("matmul_f32", gp, std::move(packed), false, k);
+  }
+  const TensorInfo* a = v.input(0);
+  if (config.isa != IsaLevel::kScalar && a->shape.rank == 2 && constant_data(a) && plan.p.batch > 1) {
+    const SgemmPlan gp = sgemm_plan(config.isa, config.cpu, plan.p.m, plan.p.n, plan.p.k, 1);
+    AlignedFloats packed(gp.packed_a_floats());
+    sgemm_pack_a(gp, a->as<float>(), plan.p.k, false, packed.data());
+    return make_kernel<ConstantAMatMulKernel>(std::move(plan), gp, std::move(packed), config.num_threads);
   }
   return make_kernel<MatMulKernel>(std::move(plan));
 }

@@ -3,6 +3,7 @@
 // both forms are accepted for every reduce op.
 #include <cstring>
 
+#include "common/reduce_rows.h"
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
 #include "ref/reduce_ref.h"
@@ -74,13 +75,21 @@ Expected<ReducePlan> plan_reduce(const NodeView& v) {
 
 class ReduceKernel final : public Kernel {
  public:
-  explicit ReduceKernel(const ReducePlan& plan) : plan_(plan) {}
-  const char* name() const override { return "reduce_f32_ref"; }
+  explicit ReduceKernel(const ReducePlan& plan, bool allow_rows) : plan_(plan) {
+    // [outer, red, inner] with a row long enough to vectorise: the row form.
+    rows_ = allow_rows && !plan.identity && reduce_rows_shape(plan.p, &outer_, &red_, &inner_) && inner_ >= 16;
+  }
+  const char* name() const override { return rows_ ? "reduce_rows_f32" : "reduce_f32_ref"; }
   Status run(const KernelArgs& a) override {
     if (plan_.identity) {
       const auto n = static_cast<size_t>(a.inputs[0].numel());
       if (n > 0 && a.outputs[0].data != a.inputs[0].data)
         std::memcpy(a.outputs[0].data, a.inputs[0].data, n * sizeof(float));
+      return {};
+    }
+    if (rows_) {
+      reduce_rows_f32(plan_.p.kind, outer_, red_, inner_, a.inputs[0].as<const float>(), a.outputs[0].as<float>(),
+                      a.pool);
       return {};
     }
     reduce_f32_ref(plan_.p, a.inputs[0].as<const float>(), a.outputs[0].as<float>(), a.pool);
@@ -89,6 +98,8 @@ class ReduceKernel final : public Kernel {
 
  private:
   ReducePlan plan_;
+  bool rows_ = false;
+  int64_t outer_ = 1, red_ = 1, inner_ = 1;
 };
 
 }  // namespace
@@ -99,9 +110,9 @@ Status reduce_infer(const NodeView& v) {
   return {};
 }
 
-Expected<std::unique_ptr<Kernel>> reduce_create(const NodeView& v, const KernelConfig&) {
+Expected<std::unique_ptr<Kernel>> reduce_create(const NodeView& v, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(ReducePlan plan, plan_reduce(v));
-  return make_kernel<ReduceKernel>(plan);
+  return make_kernel<ReduceKernel>(plan, config.isa != IsaLevel::kScalar);
 }
 
 uint64_t reduce_macs(const NodeView& v) {
