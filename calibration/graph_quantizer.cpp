@@ -82,7 +82,9 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
   QuantizeSummary sum;
   Graph q = g;  // tensor indices of g stay valid in q; new tensors are appended
   q.nodes.clear();
+  std::map<int32_t, int32_t> same_params;  // tensor -> the tensor whose parameters it uses
   auto params = [&](int32_t t) -> Expected<QuantParams> {
+    if (auto alias = same_params.find(t); alias != same_params.end()) t = alias->second;
     auto it = ranges.find(t);
     if (it == ranges.end())
       return InvalidArgument("no calibration range for tensor '" + g.tensors[static_cast<size_t>(t)].name + "'");
@@ -117,6 +119,30 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
   }
   for (int32_t t : g.outputs) read_f32[static_cast<size_t>(t)] = 1;
 
+  // A MaxPool between INT8 layers (the ResNet stem's) runs on the levels:
+  // max commutes with the monotonic quantization, so pooling uint8 and
+  // pooling floats then quantizing agree when both use one set of
+  // parameters, the input's (its range holds the output's). The QConv before
+  // it then writes uint8 and no float tensor exists on either side.
+  std::vector<char> u8_pool(g.nodes.size(), 0);
+  std::vector<int> producer(g.tensors.size(), -1);
+  for (size_t i = 0; i < g.nodes.size(); ++i)
+    for (int32_t o : g.nodes[i].outputs) producer[static_cast<size_t>(o)] = static_cast<int>(i);
+  for (size_t i = 0; i < g.nodes.size(); ++i) {
+    const Node& n = g.nodes[i];
+    if (n.op != OpType::kMaxPool || n.inputs.size() != 1 || n.outputs.size() != 1 || n.inputs[0] < 0) continue;
+    const int32_t x = n.inputs[0], z = n.outputs[0];
+    const int px = producer[static_cast<size_t>(x)];
+    if (px < 0 || !quant[static_cast<size_t>(px)] || is_linear(g.nodes[static_cast<size_t>(px)])) continue;
+    if (readers[static_cast<size_t>(x)] != 1 || !read_u8[static_cast<size_t>(z)] || read_f32[static_cast<size_t>(z)])
+      continue;
+    if (!ranges.count(x)) continue;
+    u8_pool[i] = 1;
+    read_u8[static_cast<size_t>(x)] = 1;
+    read_f32[static_cast<size_t>(x)] = 0;  // the MaxPool was its only reader
+    same_params[z] = x;
+  }
+
   std::vector<int32_t> u8_of(g.tensors.size(), -1);  // the uint8 twin of a tensor, once made
   auto scalar = [&](const std::string& name, DType dt, const void* v) { return q.add_constant(name, dt, Shape{}, v); };
 
@@ -143,6 +169,15 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
   for (size_t i = 0; i < g.nodes.size(); ++i) {
     const Node& n = g.nodes[i];
     if (absorbed[i]) continue;
+    if (u8_pool[i]) {
+      const TensorInfo& zt = g.tensors[static_cast<size_t>(n.outputs[0])];
+      Node pool = n;
+      pool.inputs = {u8_of[static_cast<size_t>(n.inputs[0])]};
+      pool.outputs = {q.add_tensor(zt.name + "_u8", DType::kUint8, zt.shape, TensorKind::kIntermediate)};
+      u8_of[static_cast<size_t>(n.outputs[0])] = pool.outputs[0];
+      q.nodes.push_back(std::move(pool));
+      continue;
+    }
     if (!quant[i]) {
       if (n.op == OpType::kConv || is_linear(n)) {
         const std::string why = options.keep_fp32.count(n.name)   ? "kept in FP32 by request"

@@ -33,9 +33,19 @@ Expected<std::vector<QdqConv>> plan_qdq_convs(const Graph& fp32, const Graph& in
                                               const std::map<int32_t, QuantParams>& ranges,
                                               const std::map<std::string, QuantParams>& conv_out,
                                               std::vector<std::string>* skipped) {
+  // A MaxPool our graph runs on uint8 quantizes its output with its input's
+  // parameters (graph_quantizer.cpp); the QDQ model must round there alike.
+  std::map<int32_t, QuantParams> shared = ranges;
+  for (const Node& p : int8.nodes) {
+    if (p.op != OpType::kMaxPool || p.inputs.empty() || int8.tensors[static_cast<size_t>(p.inputs[0])].dtype != DType::kUint8)
+      continue;
+    for (const Node& f : fp32.nodes)
+      if (f.op == OpType::kMaxPool && f.name == p.name && !f.inputs.empty() && shared.count(f.inputs[0]))
+        shared[f.outputs[0]] = shared[f.inputs[0]];
+  }
   auto range = [&](int32_t t, const std::string& conv) -> Expected<QuantParams> {
-    auto it = ranges.find(t);
-    if (t < 0 || it == ranges.end())
+    auto it = shared.find(t);
+    if (t < 0 || it == shared.end())
       return InvalidArgument("QDQ export: no calibration range for a tensor of Conv '" + conv + "'");
     return it->second;
   };

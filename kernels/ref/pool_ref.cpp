@@ -65,6 +65,27 @@ void maxpool2d_f32_ref(const PoolParams& p, const float* x, float* y, ThreadPool
   parallel_for(pool, p.planes, [&](int64_t b, int64_t e) { pool_planes<true>(p, x, y, b, e); });
 }
 
+void maxpool2d_u8_ref(const PoolParams& p, const uint8_t* x, uint8_t* y, ThreadPool* pool) {
+  parallel_for(pool, p.planes, [&](int64_t begin, int64_t end) {
+    for (int64_t plane = begin; plane < end; ++plane)
+      for (int64_t oh = 0; oh < p.out_h; ++oh)
+        for (int64_t ow = 0; ow < p.out_w; ++ow) {
+          uint8_t acc = 0;
+          for (int64_t kh = 0; kh < p.kernel_h; ++kh) {
+            const int64_t ih = oh * p.stride_h - p.pad_top + kh * p.dilation_h;
+            if (ih < 0 || ih >= p.in_h) continue;
+            for (int64_t kw = 0; kw < p.kernel_w; ++kw) {
+              const int64_t iw = ow * p.stride_w - p.pad_left + kw * p.dilation_w;
+              if (iw < 0 || iw >= p.in_w) continue;
+              const uint8_t v = x[(plane * p.in_h + ih) * p.in_w + iw];
+              acc = v > acc ? v : acc;
+            }
+          }
+          y[(plane * p.out_h + oh) * p.out_w + ow] = acc;
+        }
+  });
+}
+
 void avgpool2d_f32_ref(const PoolParams& p, const float* x, float* y, ThreadPool* pool) {
   parallel_for(pool, p.planes, [&](int64_t b, int64_t e) { pool_planes<false>(p, x, y, b, e); });
 }

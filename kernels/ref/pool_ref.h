@@ -21,6 +21,10 @@ struct PoolParams {
 
 // A window with no tap inside the input yields -inf (max) or 0 (average).
 void maxpool2d_f32_ref(const PoolParams& p, const float* x, float* y, ThreadPool* pool);
+// The same on uint8 (the levels of one quantized tensor: max commutes with
+// the monotonic quantization, so this is exact); a window with no tap
+// inside the input yields 0.
+void maxpool2d_u8_ref(const PoolParams& p, const uint8_t* x, uint8_t* y, ThreadPool* pool);
 void avgpool2d_f32_ref(const PoolParams& p, const float* x, float* y, ThreadPool* pool);
 
 // y[i] = mean of x[i*inner .. (i+1)*inner) for i in [0, outer).

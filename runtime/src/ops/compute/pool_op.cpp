@@ -1,6 +1,10 @@
 // MaxPool, AveragePool (2-D, NCHW) and GlobalAveragePool (any spatial rank).
+// MaxPool also takes uint8 (ONNX allows it since opset 12): the levels of an
+// INT8 island, pooled exactly (common/qmaxpool.h).
+#include <algorithm>
 #include <string>
 
+#include "common/qmaxpool.h"
 #include "common/vecops_run.h"
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
@@ -36,7 +40,8 @@ Expected<PoolParams> parse_pool(const NodeView& v, bool is_max) {
                                           {"pads", AttrType::kInts},
                                           {"strides", AttrType::kInts}}));
   }
-  SYNET_RETURN_IF_ERROR(require_float(v, 0, "X"));
+  if (!(is_max && v.input(0) != nullptr && v.input(0)->dtype == DType::kUint8))
+    SYNET_RETURN_IF_ERROR(require_float(v, 0, "X"));
   const Shape& xs = v.input(0)->shape;
   if (xs.rank != 4)
     return Unsupported(cat(v.where(), "input X has shape ", xs.to_string(),
@@ -116,14 +121,38 @@ class PoolKernel final : public Kernel {
   std::string name_;
 };
 
+// uint8 MaxPool: the separable kernel, or the reference for kScalar.
+class MaxPoolU8Kernel final : public Kernel {
+ public:
+  MaxPoolU8Kernel(const PoolParams& p, bool ref, int threads) : p_(p), ref_(ref), threads_(std::max(1, threads)) {}
+  const char* name() const override { return ref_ ? "maxpool_u8_ref" : "maxpool_u8"; }
+  size_t scratch_bytes() const override { return ref_ ? 0 : qmaxpool2d_scratch_bytes(p_, threads_); }
+  Status run(const KernelArgs& a) override {
+    const auto* x = a.inputs[0].as<const uint8_t>();
+    auto* y = a.outputs[0].as<uint8_t>();
+    if (ref_)
+      maxpool2d_u8_ref(p_, x, y, a.pool);
+    else
+      qmaxpool2d_u8(p_, x, y, a.scratch, threads_, a.pool);
+    return {};
+  }
+
+ private:
+  PoolParams p_;
+  bool ref_;
+  int threads_;
+};
+
 Status pool_infer(const NodeView& v, bool is_max) {
   SYNET_ASSIGN_OR_RETURN(PoolParams p, parse_pool(v, is_max));
-  set_output(v, 0, DType::kFloat32, pool_output_shape(v, p));
+  set_output(v, 0, v.input(0)->dtype == DType::kUint8 ? DType::kUint8 : DType::kFloat32, pool_output_shape(v, p));
   return {};
 }
 
 Expected<std::unique_ptr<Kernel>> pool_create(const NodeView& v, bool is_max, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(PoolParams p, parse_pool(v, is_max));
+  if (v.input(0)->dtype == DType::kUint8)
+    return make_kernel<MaxPoolU8Kernel>(p, config.isa == IsaLevel::kScalar, config.num_threads);
   return make_kernel<PoolKernel>(p, is_max, vec_ops(config.isa));
 }
 
