@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "calib_test_util.h"
 #include "graph_quantizer.h"
 #include "quant_metrics.h"
 #include "synet/synet.h"
@@ -17,26 +18,13 @@
 namespace synet::calib {
 namespace {
 
+using test::make_node;
+using test::random_vec;
+
 struct Net {
   Graph g;
   int32_t x = -1, h = -1, hb = -1, y = -1;
 };
-
-std::vector<float> random_vec(size_t n, std::mt19937& rng, float lo, float hi) {
-  std::uniform_real_distribution<float> u(lo, hi);
-  std::vector<float> v(n);
-  for (auto& e : v) e = u(rng);
-  return v;
-}
-
-Node make_node(std::string name, OpType op, std::vector<int32_t> in, std::vector<int32_t> out) {
-  Node n;
-  n.name = std::move(name);
-  n.op = op;
-  n.inputs = std::move(in);
-  n.outputs = std::move(out);
-  return n;
-}
 
 // Two layers on X [10, 16] (10 tokens; Gemm needs 2-D):
 //   h  = X · W1          (MatMul, W1 [16, 12])
@@ -68,24 +56,7 @@ Net two_layers(std::mt19937& rng, float gemm_alpha = 1.f) {
 
 // Run g on x; every tensor named in `names` must be a graph output.
 std::vector<std::vector<float>> run(const Graph& g, const std::vector<float>& x, const std::vector<std::string>& names) {
-  auto model = Model::from_graph(g);
-  EXPECT_TRUE(model.ok()) << model.status().to_string();
-  if (!model.ok()) return {};
-  auto session = Session::create(*model, SessionOptions{});
-  EXPECT_TRUE(session.ok()) << session.status().to_string();
-  if (!session.ok()) return {};
-  auto in = (*session)->input("x");
-  EXPECT_TRUE(in.ok());
-  std::copy(x.begin(), x.end(), in->data<float>());
-  EXPECT_TRUE((*session)->run().ok());
-  std::vector<std::vector<float>> out;
-  for (const std::string& name : names) {
-    auto v = (*session)->output(name);
-    EXPECT_TRUE(v.ok()) << name;
-    if (!v.ok()) return {};
-    out.emplace_back(v->data<float>(), v->data<float>() + v->numel());
-  }
-  return out;
+  return test::run_graph(g, {{"x", x}}, names);
 }
 
 Range range_of(const std::vector<float>& v) {

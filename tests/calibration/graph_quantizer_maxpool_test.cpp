@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "calib_test_util.h"
 #include "graph_quantizer.h"
 #include "quant_metrics.h"
 #include "synet/synet.h"
@@ -19,21 +20,8 @@
 namespace synet::calib {
 namespace {
 
-Node make_node(std::string name, OpType op, std::vector<int32_t> in, std::vector<int32_t> out) {
-  Node n;
-  n.name = std::move(name);
-  n.op = op;
-  n.inputs = std::move(in);
-  n.outputs = std::move(out);
-  return n;
-}
-
-std::vector<float> random_vec(size_t n, std::mt19937& rng, float lo, float hi) {
-  std::uniform_real_distribution<float> u(lo, hi);
-  std::vector<float> v(n);
-  for (auto& e : v) e = u(rng);
-  return v;
-}
+using test::make_node;
+using test::random_vec;
 
 struct Net {
   Graph g;
@@ -74,24 +62,7 @@ Net stem(std::mt19937& rng, bool float_reader) {
 }
 
 std::vector<std::vector<float>> run(const Graph& g, const std::vector<float>& x, const std::vector<std::string>& names) {
-  auto model = Model::from_graph(g);
-  EXPECT_TRUE(model.ok()) << model.status().to_string();
-  if (!model.ok()) return {};
-  auto session = Session::create(*model, SessionOptions{});
-  EXPECT_TRUE(session.ok()) << session.status().to_string();
-  if (!session.ok()) return {};
-  auto in = (*session)->input("x");
-  EXPECT_TRUE(in.ok());
-  std::memcpy(in->data<float>(), x.data(), x.size() * sizeof(float));
-  EXPECT_TRUE((*session)->run().ok());
-  std::vector<std::vector<float>> out;
-  for (const std::string& name : names) {
-    auto v = (*session)->output(name);
-    EXPECT_TRUE(v.ok()) << name;
-    if (!v.ok()) return {};
-    out.emplace_back(v->data<float>(), v->data<float>() + v->numel());
-  }
-  return out;
+  return test::run_graph(g, {{"x", x}}, names);
 }
 
 std::map<int32_t, QuantParams> ranges_of(const Net& n, const std::vector<float>& x) {
@@ -110,12 +81,6 @@ std::map<int32_t, QuantParams> ranges_of(const Net& n, const std::vector<float>&
   return out;
 }
 
-std::vector<std::string> ops(const Graph& g) {
-  std::vector<std::string> r;
-  for (const Node& node : g.nodes) r.push_back(op_type_name(node.op));
-  return r;
-}
-
 TEST(GraphQuantizerMaxPool, JoinsTheInt8IslandAndTracksFp32) {
   std::mt19937 rng(7);
   Net n = stem(rng, false);
@@ -124,7 +89,7 @@ TEST(GraphQuantizerMaxPool, JoinsTheInt8IslandAndTracksFp32) {
   QuantizeSummary sum;
   auto q = quantize_graph(n.g, ranges, {}, &sum);
   ASSERT_TRUE(q.ok()) << q.status().to_string();
-  EXPECT_EQ(ops(*q), (std::vector<std::string>{"QuantizeLinear", "QConv", "MaxPool", "QConv"}));
+  EXPECT_EQ(test::op_names(*q), (std::vector<std::string>{"QuantizeLinear", "QConv", "MaxPool", "QConv"}));
   EXPECT_EQ(sum.quantize_nodes, 1);
   EXPECT_EQ(sum.dequantize_nodes, 0);
   const Node& pool = q->nodes[2];
@@ -143,7 +108,7 @@ TEST(GraphQuantizerMaxPool, StaysFloatWhenAFloatOpReadsItsOutput) {
   const auto x = random_vec(4 * 9 * 11, rng, -1.f, 1.f);
   auto q = quantize_graph(n.g, ranges_of(n, x), {}, nullptr);
   ASSERT_TRUE(q.ok()) << q.status().to_string();
-  EXPECT_EQ(ops(*q), (std::vector<std::string>{"QuantizeLinear", "QConv", "MaxPool", "QuantizeLinear", "QConv"}));
+  EXPECT_EQ(test::op_names(*q), (std::vector<std::string>{"QuantizeLinear", "QConv", "MaxPool", "QuantizeLinear", "QConv"}));
   EXPECT_EQ(q->tensors[static_cast<size_t>(q->nodes[2].inputs[0])].dtype, DType::kFloat32);
 }
 

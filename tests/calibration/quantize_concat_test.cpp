@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "calib_test_util.h"
 #include "passes.h"
 #include "quantize_concat.h"
 #include "synet/synet.h"
@@ -15,14 +16,7 @@
 namespace synet::calib {
 namespace {
 
-Node make_node(std::string name, OpType op, std::vector<int32_t> in, std::vector<int32_t> out) {
-  Node n;
-  n.name = std::move(name);
-  n.op = op;
-  n.inputs = std::move(in);
-  n.outputs = std::move(out);
-  return n;
-}
+using test::make_node;
 
 // a [1,3,2,5], b [1,2,2,5] -> Concat(axis 1) -> QuantizeLinear -> DequantizeLinear -> y.
 // extra_reader: the concat is also an output of the graph (a second reader).
@@ -60,28 +54,8 @@ Graph concat_then_quantize(bool extra_reader, bool channel_scale) {
 }
 
 std::vector<float> run(const Graph& g, const std::vector<float>& a, const std::vector<float>& b) {
-  auto model = Model::from_graph(g);
-  EXPECT_TRUE(model.ok()) << model.status().to_string();
-  if (!model.ok()) return {};
-  auto session = Session::create(*model, SessionOptions{});
-  EXPECT_TRUE(session.ok()) << session.status().to_string();
-  if (!session.ok()) return {};
-  auto ta = (*session)->input("a");
-  auto tb = (*session)->input("b");
-  EXPECT_TRUE(ta.ok() && tb.ok());
-  std::memcpy(ta->data<float>(), a.data(), a.size() * sizeof(float));
-  std::memcpy(tb->data<float>(), b.data(), b.size() * sizeof(float));
-  EXPECT_TRUE((*session)->run().ok());
-  auto y = (*session)->output("y");
-  EXPECT_TRUE(y.ok());
-  if (!y.ok()) return {};
-  return std::vector<float>(y->data<float>(), y->data<float>() + y->numel());
-}
-
-std::vector<std::string> ops(const Graph& g) {
-  std::vector<std::string> r;
-  for (const Node& n : g.nodes) r.push_back(op_type_name(n.op));
-  return r;
+  const auto out = test::run_graph(g, {{"a", a}, {"b", b}}, {"y"});
+  return out.empty() ? std::vector<float>{} : out[0];
 }
 
 TEST(QuantizeBeforeConcat, MovesAboveTheConcatAndKeepsTheBytes) {
@@ -97,7 +71,7 @@ TEST(QuantizeBeforeConcat, MovesAboveTheConcatAndKeepsTheBytes) {
   Graph after = before;
   EXPECT_EQ(quantize_before_concat(after), 1);
   ASSERT_TRUE(eliminate_dead_code(after).ok());  // the float concat is no longer written
-  EXPECT_EQ(ops(after), (std::vector<std::string>{"QuantizeLinear", "QuantizeLinear", "Concat", "DequantizeLinear"}));
+  EXPECT_EQ(test::op_names(after), (std::vector<std::string>{"QuantizeLinear", "QuantizeLinear", "Concat", "DequantizeLinear"}));
   EXPECT_EQ(after.tensors[static_cast<size_t>(after.nodes[2].outputs[0])].dtype, DType::kUint8);
   const auto want = run(before, a, b), got = run(after, a, b);
   ASSERT_EQ(want.size(), 50u);
@@ -108,7 +82,7 @@ TEST(QuantizeBeforeConcat, MovesAboveTheConcatAndKeepsTheBytes) {
 TEST(QuantizeBeforeConcat, LeavesOtherReadersAndPerChannelScalesAlone) {
   Graph shared = concat_then_quantize(true, false);
   EXPECT_EQ(quantize_before_concat(shared), 0);
-  EXPECT_EQ(ops(shared), (std::vector<std::string>{"Concat", "QuantizeLinear", "DequantizeLinear"}));
+  EXPECT_EQ(test::op_names(shared), (std::vector<std::string>{"Concat", "QuantizeLinear", "DequantizeLinear"}));
   Graph channel = concat_then_quantize(false, true);
   EXPECT_EQ(quantize_before_concat(channel), 0);
 }
