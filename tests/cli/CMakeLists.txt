@@ -190,6 +190,21 @@ add_test(NAME cli_calibrate_int8_linear COMMAND sh -c
    awk '/INT8 vs FP32/ { for (i = 1; i <= NF; ++i) if ($i == \"cosine\") c = $(i + 1) } END { exit !(c >= 0.99998) }' vmixed.txt")
 set_tests_properties(cli_calibrate_int8_linear PROPERTIES FIXTURES_REQUIRED obstacle_run LABELS cli)
 
+# synet calibrate and run on a tiny CNN with a 7x7 stride-2 stem, a MaxPool, a
+# constant-A MatMul and a ReduceL2 over channels (made by torch at test time):
+# the MaxPool stays inside the INT8 island (no QuantizeLinear after it), held-out
+# cosine >= 0.999, and neither the INT8 nor the FP32 file allocates per run.
+add_test(NAME cli_calibrate_int8_stem COMMAND sh -c
+  "cd ${OBST_DIR} && ${SYNET_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_tiny_stem_cnn.py tiny_stem.onnx && \
+   $<TARGET_FILE:synet> calibrate tiny_stem.onnx --images frames -o tiny_stem_int8.synet > stem.txt && cat stem.txt && \
+   grep -q '3 of 3 convolutions in INT8' stem.txt && \
+   awk '/INT8 vs FP32/ { for (i = 1; i <= NF; ++i) if ($i == \"cosine\") c = $(i + 1) } END { exit !(c >= 0.999) }' stem.txt && \
+   test \"$($<TARGET_FILE:synet> inspect tiny_stem_int8.synet | awk '/^ +[0-9]+ / { printf \"%s \", $2 }')\" = \
+        'QuantizeLinear QConv MaxPool QConv QConv MatMul ReduceL2 ' && \
+   $<TARGET_FILE:synet_alloc_count_test> tiny_stem_int8.synet && \
+   $<TARGET_FILE:synet> convert tiny_stem.onnx -o tiny_stem.synet && $<TARGET_FILE:synet_alloc_count_test> tiny_stem.synet")
+set_tests_properties(cli_calibrate_int8_stem PROPERTIES FIXTURES_REQUIRED obstacle_run LABELS cli)
+
 # synet calibrate --qdq-onnx: the bundled demo model's calibration exported as QDQ ONNX must pass
 # onnx.checker, ONNX Runtime must fuse its Convs into QLinearConv and agree with our INT8 deploy
 # file, and a 10% error in one Conv's weight scales must be caught (qdq_onnx_test.py states the
