@@ -39,6 +39,17 @@ QgemmEpilogue group_epilogue(const ConvParams& p, const QgemmEpilogue& ep, int64
   return e;
 }
 
+// OIHW weights [out_c][cin][taps] -> [out_c][taps][cin]: the implicit GEMM's
+// K order is (kh, kw, c) (common/qconv_im2col.h).
+std::vector<int8_t> tap_major(const int8_t* w, int64_t out_c, int64_t cin, int64_t taps) {
+  const int64_t k = cin * taps;
+  std::vector<int8_t> out(static_cast<size_t>(out_c * k));
+  for (int64_t o = 0; o < out_c; ++o)
+    for (int64_t ci = 0; ci < cin; ++ci)
+      for (int64_t t = 0; t < taps; ++t) out[static_cast<size_t>(o * k + t * cin + ci)] = w[o * k + ci * taps + t];
+  return out;
+}
+
 }  // namespace
 
 size_t QConv::scratch_bytes() const {
@@ -83,28 +94,16 @@ Status qconv_create(const ConvParams& p, const int8_t* w, int32_t in_zp, IsaLeve
     c.algo = QConvAlgo::kSpaceToDepth;
     c.s2d = qconv_s2d_params(p);
     const std::vector<int8_t> w2 = qconv_s2d_weights(p, w);
-    const int64_t k2 = c.s2d.in_c * c.s2d.kernel_h * c.s2d.kernel_w;
+    const int64_t taps = c.s2d.kernel_h * c.s2d.kernel_w, k2 = c.s2d.in_c * taps;
     c.plan = qgemm_plan(isa, cpu, p.out_c, c.s2d.out_h * c.s2d.out_w, k2, c.threads, allow_dot);
-    // (kh, kw, c) order, as for kImplicit.
-    const int64_t taps = c.s2d.kernel_h * c.s2d.kernel_w;
-    std::vector<int8_t> w_tap(static_cast<size_t>(p.out_c * k2));
-    for (int64_t o = 0; o < p.out_c; ++o)
-      for (int64_t ci = 0; ci < c.s2d.in_c; ++ci)
-        for (int64_t t = 0; t < taps; ++t)
-          w_tap[static_cast<size_t>(o * k2 + t * c.s2d.in_c + ci)] = w2[static_cast<size_t>(o * k2 + ci * taps + t)];
+    const std::vector<int8_t> w_tap = tap_major(w2.data(), p.out_c, c.s2d.in_c, taps);
     c.weights.push_back(qgemm_pack_weights(c.plan, w_tap.data(), k2, in_zp));
     *out = std::move(c);
     return Status::Ok();
   }
   c.algo = pointwise ? QConvAlgo::kPointwise : QConvAlgo::kImplicit;
   c.plan = qgemm_plan(isa, cpu, ocg, p.out_h * p.out_w, k, c.threads, allow_dot);
-  // The implicit GEMM's K order is (kh, kw, c) (common/qconv_im2col.h).
-  const int64_t taps = p.kernel_h * p.kernel_w;
-  std::vector<int8_t> w_tap(static_cast<size_t>(p.out_c * k));
-  for (int64_t o = 0; o < p.out_c; ++o)
-    for (int64_t ci = 0; ci < icg; ++ci)
-      for (int64_t t = 0; t < taps; ++t)
-        w_tap[static_cast<size_t>(o * k + t * icg + ci)] = w[o * k + ci * taps + t];
+  const std::vector<int8_t> w_tap = tap_major(w, p.out_c, icg, p.kernel_h * p.kernel_w);
   c.weights.reserve(static_cast<size_t>(p.group));
   for (int64_t g = 0; g < p.group; ++g)
     c.weights.push_back(qgemm_pack_weights(c.plan, w_tap.data() + g * ocg * k, k, in_zp));
@@ -127,8 +126,7 @@ void qconv_run(const QConv& conv, const uint8_t* x, const QgemmEpilogue& ep, voi
     for (int64_t n = 0; n < p.batch; ++n) {
       qconv_s2d_input(p, x + n * p.in_c * plane, static_cast<uint8_t>(conv.in_zp), xs, pool);
       QIm2colSource src{&q, xs, static_cast<uint8_t>(conv.in_zp)};
-      QgemmWindowB win{xs, q.in_c, q.in_h, q.in_w, q.kernel_w, q.kernel_h * q.kernel_w, 1, 1,
-                       q.pad_top, q.pad_left, static_cast<uint8_t>(conv.in_zp)};
+      const QgemmWindowB win = qwindow_of(q, xs, static_cast<uint8_t>(conv.in_zp));
       QgemmB b;
       b.pack = qim2col_pack_rows;
       b.pack_ctx = &src;
@@ -151,8 +149,7 @@ void qconv_run(const QConv& conv, const uint8_t* x, const QgemmEpilogue& ep, voi
         b.pack = qim2col_pack_rows;
         b.pack_ctx = &src;
         if (qwindow_eligible(p)) {
-          win = {xg, icg, p.in_h, p.in_w, p.kernel_w, p.kernel_h * p.kernel_w, p.dilation_h, p.dilation_w,
-                 p.pad_top, p.pad_left, static_cast<uint8_t>(conv.in_zp)};
+          win = qwindow_of(p, xg, static_cast<uint8_t>(conv.in_zp));
           b.window = &win;
         }
       }

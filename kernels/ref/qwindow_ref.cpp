@@ -8,6 +8,11 @@ bool qwindow_eligible(const ConvParams& p) {
   return p.stride_h == 1 && p.stride_w == 1 && p.in_h == p.out_h && p.in_w == p.out_w && cin > 0 && cin % 4 == 0;
 }
 
+QgemmWindowB qwindow_of(const ConvParams& p, const uint8_t* x, uint8_t zero_point) {
+  return {x,           p.in_c / p.group, p.in_h,     p.in_w,     p.kernel_w, p.kernel_h * p.kernel_w,
+          p.dilation_h, p.dilation_w,     p.pad_top, p.pad_left, zero_point};
+}
+
 void qwindow_pack_ref(const QgemmWindowB& b, int64_t col0, int64_t k0, int64_t kc, int nr, uint8_t b_xor,
                       uint8_t* dst) {
   const int64_t plane = b.h * b.w;

@@ -33,6 +33,9 @@ struct QgemmWindowB {
 // cin % 4 == 0 so that no 4-k group straddles two taps.
 bool qwindow_eligible(const ConvParams& p);
 
+// The window B of one image and group of an eligible p, x its first channel.
+QgemmWindowB qwindow_of(const ConvParams& p, const uint8_t* x, uint8_t zero_point);
+
 // Whether pixel n (< h * w) reads inside the image for tap `tap`, and from
 // where: the definition every packer follows.
 inline bool qwindow_tap_valid(const QgemmWindowB& b, int64_t tap, int64_t n) {

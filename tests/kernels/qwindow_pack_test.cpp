@@ -41,8 +41,7 @@ Geometry random_geometry(std::mt19937& rng) {
   p.out_c = 1;
   g.x.resize(static_cast<size_t>(p.in_c * p.in_h * p.in_w));
   for (auto& v : g.x) v = static_cast<uint8_t>(u(rng));
-  g.b = {g.x.data(), p.in_c, p.in_h, p.in_w, k, k * k, dil, dil, p.pad_top, p.pad_left,
-         static_cast<uint8_t>(u(rng))};
+  g.b = qwindow_of(p, g.x.data(), static_cast<uint8_t>(u(rng)));
   return g;
 }
 
