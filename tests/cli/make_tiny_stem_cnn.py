@@ -17,9 +17,10 @@ usage: make_tiny_stem_cnn.py OUT.onnx      (needs torch and onnx: Debian's /usr/
 """
 import sys
 
-import onnx
 import torch
 from torch import nn
+
+import tiny_onnx_export
 
 
 class TinyStemCnn(nn.Module):
@@ -47,15 +48,7 @@ def main():
         model.stem[1].running_mean.uniform_(-0.2, 0.2)
         model.stem[1].running_var.uniform_(0.5, 1.5)
     image = torch.rand(1, 3, 64, 80)
-    export_kwargs = {'dynamo': False} if 'dynamo' in torch.onnx.export.__code__.co_varnames else {}
-    torch.onnx.export(model, (image,), sys.argv[1], input_names=['image'], output_names=['score'],
-                      opset_version=17, **export_kwargs)
-    m = onnx.load(sys.argv[1])
-    for k, v in (('preprocess.channels', 'RGB'), ('preprocess.scale', '0.00392156863'),
-                 ('preprocess.mean', '0.485,0.456,0.406'), ('preprocess.std', '0.229,0.224,0.225')):
-        m.metadata_props.add(key=k, value=v)
-    onnx.checker.check_model(m)
-    onnx.save(m, sys.argv[1])
+    tiny_onnx_export.export(model, image, sys.argv[1], 'image', 'score')
 
 
 if __name__ == '__main__':

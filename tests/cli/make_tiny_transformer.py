@@ -13,9 +13,10 @@ usage: make_tiny_transformer.py OUT.onnx      (needs torch and onnx: Debian's /u
 """
 import sys
 
-import onnx
 import torch
 from torch import nn
+
+import tiny_onnx_export
 
 DIM, HEADS, TOKENS_SIDE, PATCH = 32, 2, 8, 4
 
@@ -60,15 +61,7 @@ def main():
     torch.manual_seed(0)
     model = TinyViT().eval()
     image = torch.rand(1, 3, TOKENS_SIDE * PATCH, TOKENS_SIDE * PATCH)
-    export_kwargs = {'dynamo': False} if 'dynamo' in torch.onnx.export.__code__.co_varnames else {}
-    torch.onnx.export(model, (image,), sys.argv[1], input_names=['image'], output_names=['logits'],
-                      opset_version=17, **export_kwargs)
-    m = onnx.load(sys.argv[1])
-    for k, v in (('preprocess.channels', 'RGB'), ('preprocess.scale', '0.00392156863'),
-                 ('preprocess.mean', '0.485,0.456,0.406'), ('preprocess.std', '0.229,0.224,0.225')):
-        m.metadata_props.add(key=k, value=v)
-    onnx.checker.check_model(m)
-    onnx.save(m, sys.argv[1])
+    tiny_onnx_export.export(model, image, sys.argv[1], 'image', 'logits')
 
 
 if __name__ == '__main__':
