@@ -2,8 +2,8 @@
 // the B row, 1 for the broadcast A value (28 of 32 registers). Per k: 3 B
 // loads + 8 broadcasts feed 24 FMAs, so the two FMA pipes, not the loads, set
 // the pace. 8 x 48 also divides our common shapes (M = 256 channels, N = 768 /
-// 3072 / 1200) with no or little edge waste. Edge tiles (m < 8 or n < 48) go
-// through a stack tile and the scalar store in ref/sgemm_ref.cpp.
+// 3072 / 1200) with no or little edge waste. Edge tiles (m < 8 or n < 48) are
+// stored with column masks (store_acc), in the reference's epilogue order.
 #include <immintrin.h>
 
 #include "common/sgemm.h"
@@ -36,6 +36,57 @@ inline __m512 activate(__m512 v, const SgemmTileEpilogue& ep) {
   return v;
 }
 
+// Stores the top-left m x n of an MR x 16*NV accumulator tile into C, with
+// the epilogue in the reference's order (C, row bias, column bias,
+// residual, activation). Full tiles use plain loads and stores; edge tiles
+// mask off the columns past n and skip the rows past m, so they need no
+// stack tile and no scalar store.
+template <int MR, int NV, bool kFull>
+inline void store_acc(const __m512 (&acc)[MR][NV], float* c, int64_t ldc, int m, int n, bool accumulate,
+                      const SgemmTileEpilogue* ep) {
+  __mmask16 mask[NV];
+#pragma GCC unroll 4
+  for (int j = 0; j < NV; ++j) {
+    const int cols = n - 16 * j;
+    mask[j] = kFull || cols >= 16 ? static_cast<__mmask16>(0xFFFF)
+                                  : static_cast<__mmask16>(cols > 0 ? (1u << cols) - 1u : 0u);
+  }
+  auto load = [&](const float* p, __mmask16 k) { return kFull ? _mm512_loadu_ps(p) : _mm512_maskz_loadu_ps(k, p); };
+#pragma GCC unroll 12
+  for (int i = 0; i < MR; ++i) {
+    if (!kFull && i >= m) break;
+    float* cr = c + i * ldc;
+#pragma GCC unroll 4
+    for (int j = 0; j < NV; ++j) {
+      const __mmask16 k = mask[j];
+      if (!kFull && k == 0) break;
+      __m512 v = acc[i][j];
+      if (accumulate) v = _mm512_add_ps(v, load(cr + 16 * j, k));
+      if (ep != nullptr) {
+        if (ep->row_bias != nullptr) v = _mm512_add_ps(v, _mm512_set1_ps(ep->row_bias[i]));
+        if (ep->col_bias != nullptr) v = _mm512_add_ps(v, load(ep->col_bias + 16 * j, k));
+        if (ep->residual != nullptr) v = _mm512_add_ps(v, load(ep->residual + i * ep->ld_residual + 16 * j, k));
+        v = activate(v, *ep);
+      }
+      if (kFull) {
+        _mm512_storeu_ps(cr + 16 * j, v);
+      } else {
+        _mm512_mask_storeu_ps(cr + 16 * j, k, v);
+      }
+    }
+  }
+}
+
+template <int MR, int NV>
+inline void store_tile(const __m512 (&acc)[MR][NV], float* c, int64_t ldc, int m, int n, bool accumulate,
+                       const SgemmTileEpilogue* ep) {
+  if (m == MR && n == 16 * NV) {
+    store_acc<MR, NV, true>(acc, c, ldc, m, n, accumulate, ep);
+  } else {
+    store_acc<MR, NV, false>(acc, c, ldc, m, n, accumulate, ep);
+  }
+}
+
 void ukernel_8x48(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
                   const SgemmTileEpilogue* ep) {
   __m512 acc[kMr][3];
@@ -55,31 +106,7 @@ void ukernel_8x48(int64_t kc, const float* a, const float* b, float* c, int64_t 
     a += kMr;
     b += kNr;
   }
-  if (m == kMr && n == kNr) {
-#pragma GCC unroll 8
-    for (int i = 0; i < kMr; ++i) {
-      float* cr = c + i * ldc;
-#pragma GCC unroll 3
-      for (int j = 0; j < 3; ++j) {
-        __m512 v = acc[i][j];
-        if (accumulate) v = _mm512_add_ps(v, _mm512_loadu_ps(cr + 16 * j));
-        if (ep != nullptr) {
-          if (ep->row_bias != nullptr) v = _mm512_add_ps(v, _mm512_set1_ps(ep->row_bias[i]));
-          if (ep->col_bias != nullptr) v = _mm512_add_ps(v, _mm512_loadu_ps(ep->col_bias + 16 * j));
-          if (ep->residual != nullptr)
-            v = _mm512_add_ps(v, _mm512_loadu_ps(ep->residual + i * ep->ld_residual + 16 * j));
-          v = activate(v, *ep);
-        }
-        _mm512_storeu_ps(cr + 16 * j, v);
-      }
-    }
-    return;
-  }
-  alignas(64) float tile[kMr * kNr];
-#pragma GCC unroll 8
-  for (int i = 0; i < kMr; ++i)
-    for (int j = 0; j < 3; ++j) _mm512_store_ps(tile + i * kNr + 16 * j, acc[i][j]);
-  sgemm_store_tile(tile, kNr, c, ldc, m, n, accumulate, ep);
+  store_tile<kMr, 3>(acc, c, ldc, m, n, accumulate, ep);
 }
 
 // gemm_f32_12x32__avx512, for narrow N (late ResNet stages: 7x7 = 49 or
@@ -108,31 +135,7 @@ void ukernel_12x32(int64_t kc, const float* a, const float* b, float* c, int64_t
     a += kMrNarrow;
     b += kNrNarrow;
   }
-  if (m == kMrNarrow && n == kNrNarrow) {
-#pragma GCC unroll 12
-    for (int i = 0; i < kMrNarrow; ++i) {
-      float* cr = c + i * ldc;
-#pragma GCC unroll 2
-      for (int j = 0; j < 2; ++j) {
-        __m512 v = acc[i][j];
-        if (accumulate) v = _mm512_add_ps(v, _mm512_loadu_ps(cr + 16 * j));
-        if (ep != nullptr) {
-          if (ep->row_bias != nullptr) v = _mm512_add_ps(v, _mm512_set1_ps(ep->row_bias[i]));
-          if (ep->col_bias != nullptr) v = _mm512_add_ps(v, _mm512_loadu_ps(ep->col_bias + 16 * j));
-          if (ep->residual != nullptr)
-            v = _mm512_add_ps(v, _mm512_loadu_ps(ep->residual + i * ep->ld_residual + 16 * j));
-          v = activate(v, *ep);
-        }
-        _mm512_storeu_ps(cr + 16 * j, v);
-      }
-    }
-    return;
-  }
-  alignas(64) float tile[kMrNarrow * kNrNarrow];
-#pragma GCC unroll 12
-  for (int i = 0; i < kMrNarrow; ++i)
-    for (int j = 0; j < 2; ++j) _mm512_store_ps(tile + i * kNrNarrow + 16 * j, acc[i][j]);
-  sgemm_store_tile(tile, kNrNarrow, c, ldc, m, n, accumulate, ep);
+  store_tile<kMrNarrow, 2>(acc, c, ldc, m, n, accumulate, ep);
 }
 
 }  // namespace

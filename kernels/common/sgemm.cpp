@@ -133,7 +133,19 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
           b_panel = buf_b;
         }
         const int n_valid = static_cast<int>(std::min<int64_t>(nr, n - q * nr));
+        // Packed B (weights, in the pixel-major convolution) is read from
+        // DRAM once and then reused by every M panel: fetch the next
+        // panel's block while this one is in use, spread over the M panels,
+        // so the first pass over it does not stall on memory.
+        const char* next_b = nullptr;
+        const int64_t next_lines = kc * nr * static_cast<int64_t>(sizeof(float)) / 64;
+        const int64_t lines_per_tile = (next_lines + (pm1 - pm0) - 1) / (pm1 - pm0);
+        if (b.packed && q + 1 < q1) next_b = reinterpret_cast<const char*>(b.data + (q + 1) * k * nr + k0 * nr);
         for (int64_t p = pm0; p < pm1; ++p) {
+          if (next_b != nullptr) {
+            const int64_t l1 = std::min(next_lines, (p - pm0 + 1) * lines_per_tile);
+            for (int64_t l = (p - pm0) * lines_per_tile; l < l1; ++l) __builtin_prefetch(next_b + l * 64, 0, 2);
+          }
           const int m_valid = static_cast<int>(std::min<int64_t>(mr, m - p * mr));
           SgemmTileEpilogue tep;
           const SgemmTileEpilogue* tep_ptr = nullptr;
@@ -247,8 +259,12 @@ void sgemm_run(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand&
   const int64_t m_panels = ceil_div(plan.m, plan.uk.mr), n_panels = ceil_div(plan.n, plan.uk.nr);
   const int pool_threads = pool != nullptr ? pool->num_threads() : 1;
   const int64_t t_count = std::max(1, std::min(plan.threads, pool_threads));
-  // Split the wider dimension so every thread gets whole panels.
-  const bool split_n = n_panels >= t_count || n_panels >= m_panels;
+  // Every thread gets whole panels. Splitting N makes each thread stream
+  // all of A, splitting M all of B: when A is much the larger (a conv's
+  // weights over a 7x7 or 14x14 map) split M, so the weights cross the
+  // memory bus once instead of once per thread.
+  bool split_n = n_panels >= t_count || n_panels >= m_panels;
+  if (m_panels >= t_count && plan.m > 2 * plan.n) split_n = false;
   float* base = static_cast<float*>(scratch);
   const size_t slot = slot_floats(plan);
   parallel_for(pool, t_count, [&](int64_t begin, int64_t end) {
