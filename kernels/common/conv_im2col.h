@@ -19,4 +19,11 @@ struct Im2colSource {
 // SgemmPackBFn over an Im2colSource.
 void im2col_pack_panel(const void* source, int64_t col0, int64_t k0, int64_t kc, int nr, float* dst);
 
+// The transposed form, for the pixel-major convolution (A = im2col(X)ᵀ):
+// rows [k0, k1) of every MR-pixel panel of the packed SGEMM A operand
+// ([ceil(P/MR)][K][MR], P = out_h*out_w, K = in_c/group*kernel_h*kernel_w),
+// zero past the last pixel. Disjoint k ranges may be packed by different
+// threads.
+void im2col_pack_a(const Im2colSource& source, int mr, int64_t k0, int64_t k1, float* dst);
+
 }  // namespace synet

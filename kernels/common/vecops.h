@@ -31,6 +31,7 @@
 #include <cstdint>
 
 #include "platform/cpu_features.h"
+#include "ref/conv_ref.h"
 #include "ref/elementwise_ref.h"
 #include "ref/layernorm_ref.h"
 #include "ref/pool_ref.h"
@@ -73,6 +74,11 @@ struct VecOps {
   void (*quantize_s8)(const float* x, int8_t* q, int64_t n, float scale, int32_t zero_point) = nullptr;
   void (*dequantize_u8)(const uint8_t* q, float* x, int64_t n, float scale, int32_t zero_point) = nullptr;
   void (*dequantize_s8)(const int8_t* q, float* x, int64_t n, float scale, int32_t zero_point) = nullptr;
+  // dst[c * ld_dst + r] = act(src[r * ld_src + c] + residual[c * ld_dst + r])
+  // for channels [c0, c1) and rows [0, rows); residual may be null. The
+  // output pass of the pixel-major convolution (conv_pixel_major_kernel.cpp).
+  void (*transpose_act)(const float* src, int64_t ld_src, int64_t rows, const float* residual, float* dst,
+                        int64_t ld_dst, ConvActivation act, float lo, float hi, int64_t c0, int64_t c1) = nullptr;
 };
 
 // The table for `isa`: nullptr for kScalar (the reference kernels), the

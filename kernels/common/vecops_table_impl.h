@@ -17,6 +17,7 @@
 
 #include "common/vecops_impl.h"
 #include "common/vecops_spatial_impl.h"
+#include "common/vecops_transpose_impl.h"
 
 namespace synet {
 namespace {  // NOLINT(google-build-namespaces): per-ISA copies, see vec.h
@@ -41,6 +42,7 @@ inline VecOps make_vec_ops(const char* isa) {
   t.quantize_s8 = quantize_impl<int8_t>;
   t.dequantize_u8 = dequantize_impl<uint8_t>;
   t.dequantize_s8 = dequantize_impl<int8_t>;
+  t.transpose_act = transpose_act_impl;
   return t;
 }
 

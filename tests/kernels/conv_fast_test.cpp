@@ -1,4 +1,4 @@
-// Optimized FP32 convolutions (pointwise GEMM, implicit GEMM, Winograd
+// Optimized FP32 convolutions (pointwise GEMM, implicit GEMM, pixel-major GEMM, Winograd
 // F(4x4,3x3) incl. dilation, depthwise) against the scalar reference conv,
 // for every SIMD kernel set this CPU runs: random geometries with odd sizes,
 // asymmetric padding, strides, dilations, groups, every fused epilogue, two
@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/sgemm.h"
 #include "kernel_test_util.h"
 #include "ops/compute/conv_fast.h"
 
@@ -120,7 +121,13 @@ TEST_P(ConvFastTest, AlgorithmChoice) {
   EXPECT_EQ(algo(64, 56, 64, 3, 1, 1, 1), ConvAlgorithm::kWinograd);
   EXPECT_EQ(algo(256, 32, 256, 3, 1, 2, 1), ConvAlgorithm::kWinograd);  // dilated trunk
   EXPECT_EQ(algo(512, 32, 512, 3, 1, 4, 1), ConvAlgorithm::kWinograd);
-  EXPECT_EQ(algo(512, 7, 512, 3, 1, 1, 1), ConvAlgorithm::kImplicitGemm);  // 2x2 tiles: padding eats the gain
+  // Small maps: output channels along the lanes.
+  EXPECT_EQ(algo(512, 7, 512, 3, 1, 1, 1), ConvAlgorithm::kPixelMajorGemm);
+  EXPECT_EQ(algo(2048, 7, 512, 1, 1, 1, 1), ConvAlgorithm::kPixelMajorGemm);
+  EXPECT_EQ(algo(1024, 14, 2048, 1, 2, 1, 1), ConvAlgorithm::kPixelMajorGemm);  // downsample to 7x7
+  EXPECT_EQ(algo(2048, 2, 512, 1, 1, 1, 1), ConvAlgorithm::kPixelMajorGemm);    // PSP pooled branch
+  EXPECT_EQ(algo(64, 7, 8, 1, 1, 1, 1), ConvAlgorithm::kPointwiseGemm);         // too few channels for it
+  EXPECT_EQ(algo(64, 7, 64, 3, 1, 1, 2), ConvAlgorithm::kImplicitGemm);         // grouped
   EXPECT_EQ(algo(64, 56, 128, 3, 2, 1, 1), ConvAlgorithm::kImplicitGemm);
   EXPECT_EQ(algo(3, 224, 64, 7, 2, 1, 1), ConvAlgorithm::kImplicitGemm);
   EXPECT_EQ(algo(256, 30, 64, 1, 1, 1, 1), ConvAlgorithm::kPointwiseGemm);
@@ -134,7 +141,8 @@ TEST_P(ConvFastTest, Pointwise) {
   int i = 0;
   for (int64_t c : {1, 5, 37, 130})
     for (int64_t oc : {3, 17, 64}) {
-      const Geo g{2, c, 7 + i % 3, 9 + i % 5, oc, 1, 1, 1, 0, 0, 0, 0, 1, kActs[i % 4], i % 2 == 0, i % 3 == 0};
+      // >= 240 pixels: smaller maps take the pixel-major kernel (below).
+      const Geo g{2, c, 16 + i % 3, 17 + i % 5, oc, 1, 1, 1, 0, 0, 0, 0, 1, kActs[i % 4], i % 2 == 0, i % 3 == 0};
       check(g, "conv_f32_1x1__", rng);
       ++i;
     }
@@ -144,16 +152,42 @@ TEST_P(ConvFastTest, ImplicitGemmStridedStemsGroupsPadding) {
   std::mt19937 rng(22);
   const Geo cases[] = {
       {2, 3, 31, 29, 16, 7, 2, 1, 3, 3, 3, 3, 1, "relu", true, false},     // stem
-      {1, 16, 17, 15, 24, 3, 2, 1, 1, 1, 1, 1, 1, "", true, true},          // strided 3x3
+      {1, 16, 33, 31, 24, 3, 2, 1, 1, 1, 1, 1, 1, "", true, true},          // strided 3x3
       {1, 8, 9, 9, 12, 3, 1, 1, 0, 2, 1, 0, 1, "clip", false, false},       // asymmetric pad
-      {2, 12, 11, 13, 20, 3, 1, 2, 2, 2, 2, 2, 1, "hardswish", true, true}, // dilated, small: no Winograd
-      {1, 32, 7, 7, 40, 3, 1, 1, 1, 1, 1, 1, 1, "relu", true, false},       // 7x7 map
+      {2, 12, 17, 15, 20, 3, 1, 2, 2, 2, 2, 2, 1, "hardswish", true, true}, // dilated, 12 channels: no Winograd
       {1, 16, 12, 10, 32, 3, 1, 1, 1, 1, 1, 1, 4, "", true, false},         // grouped
-      {1, 24, 10, 10, 16, 1, 2, 1, 0, 0, 0, 0, 1, "", true, true},          // 1x1 stride 2
+      {1, 24, 32, 32, 16, 1, 2, 1, 0, 0, 0, 0, 1, "", true, true},          // 1x1 stride 2
       {1, 6, 20, 18, 8, 5, 3, 1, 2, 1, 0, 2, 1, "relu", false, false},      // 5x5 stride 3
       {1, 5, 8, 8, 7, 3, 1, 1, 4, 4, 4, 4, 1, "", true, false},             // padding wider than kernel
   };
   for (const Geo& g : cases) check(g, "conv_f32_igemm__", rng);
+}
+
+// Maps of a few vector widths of pixels or less (ResNet's 7x7 / 14x14
+// stages, PSP's pooled 1x1 / 2x2 / 3x3 / 6x6 branches): 1x1, 3x3, strided,
+// dilated and padded, channel counts off the tile sizes, every epilogue.
+TEST_P(ConvFastTest, PixelMajorSmallMaps) {
+  std::mt19937 rng(26);
+  const Geo cases[] = {
+      {1, 64, 7, 7, 100, 1, 1, 1, 0, 0, 0, 0, 1, "hardswish", true, true},  // 1x1, 7x7
+      {2, 48, 1, 1, 40, 1, 1, 1, 0, 0, 0, 0, 1, "relu", true, false},       // pooled 1x1
+      {1, 48, 2, 2, 17, 1, 1, 1, 0, 0, 0, 0, 1, "", false, false},          // pooled 2x2
+      {1, 33, 3, 3, 64, 1, 1, 1, 0, 0, 0, 0, 1, "clip", true, true},        // pooled 3x3
+      {1, 40, 6, 6, 50, 1, 1, 1, 0, 0, 0, 0, 1, "relu", true, true},        // pooled 6x6
+      {1, 32, 7, 7, 40, 3, 1, 1, 1, 1, 1, 1, 1, "relu", true, false},       // 3x3, 7x7
+      {2, 19, 7, 8, 37, 3, 1, 1, 1, 1, 1, 1, 1, "hardswish", true, true},   // 3x3, odd channels
+      {1, 24, 14, 14, 33, 3, 2, 1, 1, 1, 1, 1, 1, "", true, false},         // 3x3 stride 2 -> 7x7
+      {1, 30, 13, 14, 70, 1, 2, 1, 0, 0, 0, 0, 1, "", true, true},          // 1x1 stride 2 (downsample)
+      {1, 16, 7, 8, 20, 3, 1, 2, 2, 2, 2, 2, 1, "clip", false, true},       // dilated
+      {1, 8, 8, 7, 24, 3, 1, 1, 0, 2, 1, 0, 1, "relu", false, false},       // asymmetric padding
+      {1, 12, 5, 6, 18, 5, 1, 1, 2, 2, 2, 2, 1, "", true, false},           // 5x5
+  };
+  for (const Geo& g : cases) check(g, "conv_f32_pixmajor__", rng);
+  // Every map above is under 60 pixels, the limit (5 panels) for the
+  // narrowest kernel set (NEON, 12 wide); 14x14 = 196 is under it only for
+  // 48-wide panels.
+  if (sgemm_ukernel(GetParam()).nr == 48)
+    check({2, 19, 14, 14, 37, 3, 1, 1, 1, 1, 1, 1, 1, "hardswish", true, true}, "conv_f32_pixmajor__", rng);
 }
 
 TEST_P(ConvFastTest, WinogradOddSizesDilationsEpilogues) {

@@ -236,19 +236,22 @@ class FastOpTest : public SgemmIsaTest {
 TEST_P(FastOpTest, Conv1x1WithResidualAndEveryActivation) {
   std::mt19937 rng(11);
   for (const char* act : {"", "relu", "clip", "hardswish"}) {
-    OpHarness h;
-    h.node.op = OpType::kConv;
-    if (std::string(act).size()) h.node.set_attr_string("activation", act);
-    if (std::string(act) == "clip") {
-      h.node.set_attr_float("clip_min", -0.25f);
-      h.node.set_attr_float("clip_max", 0.5f);
+    // 16x17 goes through the usual GEMM, 7x9 through the pixel-major one.
+    for (const int64_t hh : {16, 7}) {
+      OpHarness h;
+      h.node.op = OpType::kConv;
+      if (std::string(act).size()) h.node.set_attr_string("activation", act);
+      if (std::string(act) == "clip") {
+        h.node.set_attr_float("clip_min", -0.25f);
+        h.node.set_attr_float("clip_max", 0.5f);
+      }
+      const int64_t n = 2, c = 37, oc = 21, ww = hh + 1;
+      h.add(Shape{n, c, hh, ww}, randv(static_cast<size_t>(n * c * hh * ww), rng), false);
+      h.add(Shape{oc, c, 1, 1}, randv(static_cast<size_t>(oc * c), rng), true);
+      h.add(Shape{oc}, randv(static_cast<size_t>(oc), rng), true);
+      h.add(Shape{n, oc, hh, ww}, randv(static_cast<size_t>(n * oc * hh * ww), rng), false);
+      compare(h, hh == 16 ? "conv_f32_1x1__" : "conv_f32_pixmajor__");
     }
-    const int64_t n = 2, c = 37, oc = 21, hh = 7, ww = 9;
-    h.add(Shape{n, c, hh, ww}, randv(static_cast<size_t>(n * c * hh * ww), rng), false);
-    h.add(Shape{oc, c, 1, 1}, randv(static_cast<size_t>(oc * c), rng), true);
-    h.add(Shape{oc}, randv(static_cast<size_t>(oc), rng), true);
-    h.add(Shape{n, oc, hh, ww}, randv(static_cast<size_t>(n * oc * hh * ww), rng), false);
-    compare(h, "conv_f32_1x1__");
   }
 }
 

@@ -1,6 +1,10 @@
 // Which convolution kernel runs a given geometry. The rules are about work,
 // not about any one model:
 //  - depthwise layers have no reduction worth a GEMM;
+//  - small maps (a few vector widths of pixels: ResNet's 7x7 and 14x14
+//    stages, PSP's pooled branches) put the output channels along the
+//    lanes and broadcast the pixels (pixel-major GEMM), which wastes less on
+//    edge padding and reuses each weight panel across all pixels;
 //  - 1x1 stride-1 layers are a plain GEMM on the input;
 //  - 3x3 stride-1 layers use Winograd F(4x4,3x3) when, after padding the
 //    tile count to whole GEMM panels and the image to whole 4x4 tiles, it
@@ -32,11 +36,22 @@ bool winograd_pays(const ConvParams& p, IsaLevel isa) {
   return wino < kWinogradMaxWorkRatio * direct;
 }
 
+// Fewer than this many NR-pixel panels per image: the output channels go
+// along the vector lanes instead (see conv_pixel_major_kernel.cpp).
+constexpr int64_t kPixelMajorMaxPixelPanels = 5;
+constexpr int64_t kPixelMajorMinChannels = 16;
+
+bool pixel_major_pays(const ConvParams& p, IsaLevel isa) {
+  if (p.group != 1 || p.out_c < kPixelMajorMinChannels) return false;
+  return p.out_h * p.out_w < kPixelMajorMaxPixelPanels * sgemm_ukernel(isa).nr;
+}
+
 }  // namespace
 
 ConvAlgorithm choose_conv_algorithm(const ConvParams& p, IsaLevel isa) {
   if (isa == IsaLevel::kScalar) return ConvAlgorithm::kReference;
   if (p.group > 1 && p.group == p.in_c && p.group == p.out_c) return ConvAlgorithm::kDepthwise;
+  if (pixel_major_pays(p, isa)) return ConvAlgorithm::kPixelMajorGemm;
   if (is_pointwise(p)) return ConvAlgorithm::kPointwiseGemm;
   if (winograd_pays(p, isa)) return ConvAlgorithm::kWinograd;
   // Tiny groups (a few output channels each) would waste most of every
@@ -50,6 +65,7 @@ const char* conv_algorithm_name(ConvAlgorithm a) {
     case ConvAlgorithm::kReference: return "reference";
     case ConvAlgorithm::kPointwiseGemm: return "pointwise-gemm";
     case ConvAlgorithm::kImplicitGemm: return "implicit-gemm";
+    case ConvAlgorithm::kPixelMajorGemm: return "pixel-major-gemm";
     case ConvAlgorithm::kWinograd: return "winograd-f43";
     case ConvAlgorithm::kDepthwise: return "depthwise";
   }

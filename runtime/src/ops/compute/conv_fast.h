@@ -9,7 +9,7 @@
 
 namespace synet::compute {
 
-enum class ConvAlgorithm { kReference, kPointwiseGemm, kImplicitGemm, kWinograd, kDepthwise };
+enum class ConvAlgorithm { kReference, kPointwiseGemm, kImplicitGemm, kPixelMajorGemm, kWinograd, kDepthwise };
 
 // The algorithm for this geometry on `isa` (kScalar always gets kReference).
 ConvAlgorithm choose_conv_algorithm(const ConvParams& p, IsaLevel isa);
@@ -21,6 +21,7 @@ int64_t winograd_tile_count(const ConvParams& p);
 // w is the constant OIHW weight. Each packs / transforms it once here.
 std::unique_ptr<Kernel> make_conv_pointwise_gemm(const ConvParams& p, const float* w, const KernelConfig& config);
 std::unique_ptr<Kernel> make_conv_implicit_gemm(const ConvParams& p, const float* w, const KernelConfig& config);
+std::unique_ptr<Kernel> make_conv_pixel_major_gemm(const ConvParams& p, const float* w, const KernelConfig& config);
 std::unique_ptr<Kernel> make_conv_winograd(const ConvParams& p, const float* w, const KernelConfig& config);
 std::unique_ptr<Kernel> make_conv_depthwise(const ConvParams& p, const float* w, const KernelConfig& config);
 

@@ -1,0 +1,116 @@
+// Convolution as the transposed GEMM, for small maps: Yᵀ[pixel, oc] =
+// colsᵀ[pixel, :] · Wᵀ[:, oc]. The output channels run along the vector
+// lanes (B = Wᵀ, packed once at load) and the pixels are broadcast (A =
+// colsᵀ), as in NCHWc engines. At 7x7 = 49 or 14x14 = 196 pixels the usual
+// orientation (pixels along the lanes) pads 49 pixels to 64 and streams the
+// weights as broadcasts with almost no reuse; here 49 pixels are 7 panels
+// of 8 (12 % padding) and each packed weight panel stays in L1 while all of
+// the pixel panels pass it.
+//
+// Per image and group:
+//  1. im2col(X)ᵀ is packed once, straight into the GEMM's A panels
+//     (im2col_pack_a), the threads splitting K; packing inside the GEMM
+//     would repeat it per thread and per K block;
+//  2. the GEMM writes Yᵀ with bias (and the activation when there is no
+//     residual) into scratch, [pixels][oc];
+//  3. one pass transposes Yᵀ into the NCHW output, adding the residual and
+//     applying the activation on the way.
+#include <algorithm>
+#include <string>
+#include <utility>
+
+#include "common/conv_im2col.h"
+#include "common/sgemm.h"
+#include "common/vecops.h"
+#include "ops/compute/conv_fast.h"
+#include "thread_pool.h"
+
+namespace synet::compute {
+
+namespace {
+
+size_t round16(size_t n) { return (n + 15) / 16 * 16; }
+
+class ConvPixelMajorKernel final : public Kernel {
+ public:
+  ConvPixelMajorKernel(const ConvParams& p, const SgemmPlan& plan, AlignedFloats w, const VecOps* ops, std::string name)
+      : p_(p), plan_(plan), w_(std::move(w)), ops_(ops), name_(std::move(name)) {}
+
+  size_t scratch_bytes() const override {
+    return (round16(plan_.scratch_bytes() / sizeof(float)) + round16(cols_floats()) + round16(yt_floats())) *
+           sizeof(float);
+  }
+  const char* name() const override { return name_.c_str(); }
+
+  Status run(const KernelArgs& a) override {
+    const float* x = a.inputs[0].as<const float>();
+    const float* bias = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
+    const float* residual = a.inputs.size() > 3 ? a.inputs[3].as<const float>() : nullptr;
+    float* y = a.outputs[0].as<float>();
+    float* gemm_scratch = static_cast<float*>(a.scratch);
+    float* cols = gemm_scratch + round16(plan_.scratch_bytes() / sizeof(float));
+    float* yt = cols + round16(cols_floats());
+    const int64_t in_plane = p_.in_h * p_.in_w, pixels = p_.out_h * p_.out_w;
+    const int64_t cin_g = p_.in_c / p_.group, cout_g = p_.out_c / p_.group;
+    const int64_t k = plan_.k;
+    const size_t b_floats = plan_.packed_b_floats();
+    for (int64_t b = 0; b < p_.batch; ++b) {
+      for (int64_t g = 0; g < p_.group; ++g) {
+        const float* xg = x + (b * p_.in_c + g * cin_g) * in_plane;
+        const int64_t y_off = (b * p_.out_c + g * cout_g) * pixels;
+        const Im2colSource src{&p_, xg};
+        parallel_for(a.pool, k, [&](int64_t k0, int64_t k1) { im2col_pack_a(src, plan_.uk.mr, k0, k1, cols); });
+        SgemmEpilogue ep;
+        ep.col_bias = bias != nullptr ? bias + g * cout_g : nullptr;
+        if (residual == nullptr) {
+          ep.act = p_.activation;
+          ep.clip_min = p_.clip_min;
+          ep.clip_max = p_.clip_max;
+        }
+        const SgemmOperand at{cols, 0, false, true};
+        const SgemmOperand wt{w_.data() + static_cast<size_t>(g) * b_floats, 0, false, true};
+        sgemm_run(plan_, at, wt, yt, cout_g, ep, gemm_scratch, a.pool);
+        const float* res = residual != nullptr ? residual + y_off : nullptr;
+        float* yg = y + y_off;
+        // Whole vector blocks of channels per thread, so every block is
+        // transposed the same way whatever the split.
+        const int64_t blocks = (cout_g + 15) / 16;
+        parallel_for(a.pool, blocks, [&](int64_t b0, int64_t b1) {
+          // Without a residual the GEMM has applied the activation already.
+          const ConvActivation act = res != nullptr ? p_.activation : ConvActivation::kNone;
+          ops_->transpose_act(yt, cout_g, pixels, res, yg, pixels, act, p_.clip_min, p_.clip_max, b0 * 16,
+                              std::min(cout_g, b1 * 16));
+        });
+      }
+    }
+    return {};
+  }
+
+ private:
+  size_t cols_floats() const { return plan_.packed_a_floats(); }
+  size_t yt_floats() const { return static_cast<size_t>(plan_.m * plan_.n); }
+
+  ConvParams p_;
+  SgemmPlan plan_;
+  AlignedFloats w_;
+  const VecOps* ops_;
+  std::string name_;
+};
+
+}  // namespace
+
+std::unique_ptr<Kernel> make_conv_pixel_major_gemm(const ConvParams& p, const float* w, const KernelConfig& config) {
+  const int64_t cin_g = p.in_c / p.group, cout_g = p.out_c / p.group;
+  const int64_t k = cin_g * p.kernel_h * p.kernel_w;
+  const SgemmPlan plan = sgemm_plan(config.isa, config.cpu, p.out_h * p.out_w, cout_g, k, config.num_threads);
+  const size_t b_floats = plan.packed_b_floats();
+  AlignedFloats packed(b_floats * static_cast<size_t>(p.group));
+  // Wᵀ element (k, oc) is OIHW w[oc][k]: the transposed form of the group's rows.
+  for (int64_t g = 0; g < p.group; ++g)
+    sgemm_pack_b(plan, w + g * cout_g * k, k, true, 1.f, packed.data() + static_cast<size_t>(g) * b_floats);
+  std::string name = std::string("conv_f32_pixmajor__") + plan.uk.name;
+  return std::make_unique<ConvPixelMajorKernel>(p, plan, std::move(packed), vec_ops(config.isa),
+                                                std::move(name));
+}
+
+}  // namespace synet::compute
