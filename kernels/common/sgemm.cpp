@@ -66,11 +66,30 @@ void pack_a_range(const float* a, int64_t lda, bool trans, int64_t m, int64_t ro
   }
 }
 
+// A full-width, unscaled B panel: NR a compile-time constant, so each row is
+// a few vector moves instead of a memcpy call (the call was 7 % of a 1x1
+// convolution's time at 30x40).
+template <int NR>
+void copy_rows(const float* b, int64_t ldb, int64_t kc, float* dst) {
+  for (int64_t p = 0; p < kc; ++p) std::memcpy(dst + p * NR, b + p * ldb, NR * sizeof(float));
+}
+
+bool copy_full_panel(const float* b, int64_t ldb, int64_t kc, int nr, float* dst) {
+  switch (nr) {
+    case 12: copy_rows<12>(b, ldb, kc, dst); return true;
+    case 16: copy_rows<16>(b, ldb, kc, dst); return true;
+    case 32: copy_rows<32>(b, ldb, kc, dst); return true;
+    case 48: copy_rows<48>(b, ldb, kc, dst); return true;
+    default: return false;
+  }
+}
+
 // Packs one NR-column panel of B (columns [col0, col0+NR), k [k0, k0+kc))
 // as [k][NR], zero past column N.
 void pack_b_panel(const float* b, int64_t ldb, bool trans, float scale, int64_t n, int64_t col0, int64_t k0,
                   int64_t kc, int nr, float* dst) {
   const int valid = static_cast<int>(std::clamp<int64_t>(n - col0, 0, nr));
+  if (!trans && scale == 1.f && valid == nr && copy_full_panel(b + k0 * ldb + col0, ldb, kc, nr, dst)) return;
   if (!trans) {
     for (int64_t p = 0; p < kc; ++p) {
       const float* s = b + (k0 + p) * ldb + col0;
