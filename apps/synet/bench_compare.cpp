@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <thread>
 
 #include "bench_inputs.h"
 #include "bench_opencv.h"
@@ -87,8 +88,12 @@ bool run_compare(Session& session, const Model& model, const CompareOptions& opt
     ort.version = orp->version();
   }
 
+  auto settle = [&] {
+    if (options.settle_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(options.settle_ms));
+  };
   for (long long done = 0; done < options.runs;) {
     const int k = static_cast<int>(std::min<long long>(options.block, options.runs - done));
+    settle();
     for (int i = 0; i < k; ++i) {
       double t0 = now_ms();
       Status st = session.run();
@@ -99,12 +104,16 @@ bool run_compare(Session& session, const Model& model, const CompareOptions& opt
       }
       syn.ms.push_back(t1 - t0);
     }
+    if (ocv.ok) settle();
     for (int i = 0; i < k && ocv.ok; ++i) {
       double t0 = now_ms();
       ocv.ok = cv->run(&ocv.error);
       ocv.ms.push_back(now_ms() - t0);
     }
-    if (ort.ok) ort.ok = orp->run_block(k, &ort.ms, &ort.error);
+    if (ort.ok) {
+      settle();
+      ort.ok = orp->run_block(k, &ort.ms, &ort.error);
+    }
     done += k;
   }
   for (auto& r : *results) {

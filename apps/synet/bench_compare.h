@@ -1,7 +1,8 @@
 // `synet bench --compare`: the same model in SyNeT-RT, OpenCV DNN (in
 // process) and ONNX Runtime (child process), timed in interleaved blocks
 // (k synet runs, k OpenCV runs, k ORT runs, repeat) so that drift in machine
-// load hits all three alike.
+// load hits all three alike, with a short idle gap before each block so that
+// one engine's spinning workers do not slow the next one's first runs.
 #pragma once
 
 #include <cstdio>
@@ -19,6 +20,11 @@ struct CompareOptions {
   long long runs = 20;
   long long warmup = 3;
   int block = 5;
+  // Idle time before each framework's block: the one that ran before may
+  // leave worker threads spinning (ONNX Runtime's and OpenCV's pools spin
+  // after a parallel section), which would land on the next block's first
+  // runs. 0 turns it off.
+  int settle_ms = 20;
   std::string node = "node";
   std::string ort_script;  // "" = find_ort_script()
 };

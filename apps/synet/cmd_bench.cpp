@@ -84,6 +84,7 @@ int cmd_bench(int argc, char** argv) {
       {"--compare", "", false, false, "also time OpenCV DNN and ONNX Runtime on the same ONNX model"},
       {"--onnx", "", true, false, "the ONNX model for --compare when MODEL is a .synet file"},
       {"--block", "", true, false, "runs per framework per round with --compare (default 5)"},
+      {"--settle", "", true, false, "idle ms before each framework's block with --compare (default 20; 0: none)"},
       {"--node", "", true, false, "node executable for the ONNX Runtime script (default: node on PATH)"},
       {"--ort-script", "", true, false, "path of bench/ort/ort_bench.mjs (default: found near the binary)"},
   };
@@ -105,13 +106,16 @@ int cmd_bench(int argc, char** argv) {
     std::fprintf(stderr, "synet bench: need exactly one model file (see --help)\n");
     return 2;
   }
-  long long runs = 20, warmup = 3, threads = 1, profile_runs = 10, block = 5;
+  long long runs = 20, warmup = 3, threads = 1, profile_runs = 10, block = 5, settle_ms = 20;
   if ((args.has("--runs") && !parse_int(args.get("--runs"), 1, 1000000, &runs)) ||
       (args.has("--warmup") && !parse_int(args.get("--warmup"), 0, 1000000, &warmup)) ||
       (args.has("--threads") && !parse_int(args.get("--threads"), 1, 256, &threads)) ||
       (args.has("--profile-runs") && !parse_int(args.get("--profile-runs"), 1, 1000000, &profile_runs)) ||
-      (args.has("--block") && !parse_int(args.get("--block"), 1, 1000000, &block))) {
-    std::fprintf(stderr, "synet bench: --runs, --warmup, --threads, --profile-runs and --block take positive integers\n");
+      (args.has("--block") && !parse_int(args.get("--block"), 1, 1000000, &block)) ||
+      (args.has("--settle") && !parse_int(args.get("--settle"), 0, 10000, &settle_ms))) {
+    std::fprintf(stderr,
+                 "synet bench: --runs, --warmup, --threads, --profile-runs and --block take positive integers, "
+                 "--settle 0 to 10000 (ms)\n");
     return 2;
   }
   const std::string model_path = args.positional[0];
@@ -163,6 +167,7 @@ int cmd_bench(int argc, char** argv) {
     co.runs = runs;
     co.warmup = warmup;
     co.block = static_cast<int>(block);
+    co.settle_ms = static_cast<int>(settle_ms);
     co.node = args.get("--node", "node");
     co.ort_script = args.get("--ort-script");
     if (!run_compare(session, **model, co, &cmp, &err)) {

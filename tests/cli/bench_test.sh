@@ -64,6 +64,12 @@ grep -q '"name":"ONNX Runtime","version":"","ok":false,"error":"not available' "
   || fail "--compare should report ONNX Runtime as not available"
 grep -q '"name":"synet","version":"","ok":true' "$work/compare.json" || fail "--compare lost synet's result"
 
+# --settle takes a number of milliseconds, 0 included; anything else is refused.
+"$synet" bench "$model" --runs 2 --warmup 0 --compare --block 1 --settle 0 --node /nonexistent/node --json \
+  > /dev/null || fail "--settle 0 must be accepted"
+out=$("$synet" bench "$model" --runs 2 --compare --settle -5 2>&1) && fail "--settle -5 was accepted"
+echo "$out" | grep -q -- "--settle" || fail "a bad --settle should be named in the error: $out"
+
 # A .synet model needs the ONNX file to compare against.
 out=$("$synet" bench "$work/missing.synet" --compare 2>&1) && fail "--compare on .synet without --onnx succeeded"
 echo "$out" | grep -q "needs --onnx" || fail "unclear error: $out"
