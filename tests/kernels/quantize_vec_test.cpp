@@ -22,14 +22,6 @@
 namespace synet::test {
 namespace {
 
-std::vector<IsaLevel> table_params() {
-  std::vector<IsaLevel> t = {IsaLevel::kScalar};  // stands for the portable table here
-  for (IsaLevel i : vec_isas()) t.push_back(i);
-  return t;
-}
-
-const VecOps& table(IsaLevel isa) { return isa == IsaLevel::kScalar ? vec_ops_portable() : *vec_ops(isa); }
-
 struct QParams {
   float scale;
   int32_t zp_u8, zp_s8;

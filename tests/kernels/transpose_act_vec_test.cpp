@@ -19,14 +19,6 @@
 namespace synet::test {
 namespace {
 
-std::vector<IsaLevel> table_params() {
-  std::vector<IsaLevel> t = {IsaLevel::kScalar};  // stands for the portable table here
-  for (IsaLevel i : vec_isas()) t.push_back(i);
-  return t;
-}
-
-const VecOps& table(IsaLevel isa) { return isa == IsaLevel::kScalar ? vec_ops_portable() : *vec_ops(isa); }
-
 class TransposeActTest : public ::testing::TestWithParam<IsaLevel> {};
 
 TEST_P(TransposeActTest, MatchesTheScalarDefinition) {
@@ -63,11 +55,7 @@ TEST_P(TransposeActTest, MatchesTheScalarDefinition) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(AllTables, TransposeActTest, ::testing::ValuesIn(table_params()),
-                         [](const ::testing::TestParamInfo<IsaLevel>& i) {
-                           return i.param == IsaLevel::kScalar ? std::string("portable")
-                                                               : std::string(isa_label(i.param));
-                         });
+INSTANTIATE_TEST_SUITE_P(AllTables, TransposeActTest, ::testing::ValuesIn(table_params()), table_label);
 
 }  // namespace
 }  // namespace synet::test

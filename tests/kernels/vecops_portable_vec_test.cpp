@@ -19,12 +19,6 @@ namespace synet::test {
 namespace {
 
 // kScalar stands for the portable table here (ops never pick it: they use the reference).
-std::vector<IsaLevel> table_params() {
-  std::vector<IsaLevel> t = {IsaLevel::kScalar};
-  for (IsaLevel i : vec_isas()) t.push_back(i);
-  return t;
-}
-
 class VecOpsTable : public ::testing::TestWithParam<IsaLevel> {};
 
 TEST_P(VecOpsTable, DriversAgainstReference) {
@@ -101,10 +95,7 @@ TEST_P(VecOpsTable, DriversAgainstReference) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Tables, VecOpsTable, ::testing::ValuesIn(table_params()),
-                         [](const ::testing::TestParamInfo<IsaLevel>& i) {
-                           return std::string(i.param == IsaLevel::kScalar ? "portable" : isa_name(i.param));
-                         });
+INSTANTIATE_TEST_SUITE_P(Tables, VecOpsTable, ::testing::ValuesIn(table_params()), table_label);
 
 }  // namespace
 }  // namespace synet::test

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "common/vecops.h"
 #include "kernel_test_util.h"
 #include "ops/op_def.h"
 #include "thread_pool.h"
@@ -111,6 +112,18 @@ class VecOpRun {
 
 // The optimized kernel sets this CPU runs (kScalar is the reference).
 inline std::vector<IsaLevel> vec_isas() { return runnable_isas(false); }
+
+// For tests of the VecOps tables themselves: kScalar stands for the portable
+// 1-lane build, followed by every SIMD set this CPU runs.
+inline std::vector<IsaLevel> table_params() {
+  std::vector<IsaLevel> t = {IsaLevel::kScalar};
+  for (IsaLevel i : vec_isas()) t.push_back(i);
+  return t;
+}
+inline const VecOps& table(IsaLevel isa) { return isa == IsaLevel::kScalar ? vec_ops_portable() : *vec_ops(isa); }
+inline std::string table_label(const ::testing::TestParamInfo<IsaLevel>& i) {
+  return i.param == IsaLevel::kScalar ? std::string("portable") : std::string(isa_name(i.param));
+}
 
 inline bool same_float(float a, float b) { return a == b || (std::isnan(a) && std::isnan(b)); }
 
