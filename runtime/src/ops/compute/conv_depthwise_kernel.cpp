@@ -23,7 +23,11 @@ class ConvDepthwiseKernel final : public Kernel {
   }
   const char* name() const override { return k_.name; }
   Status run(const KernelArgs& a) override {
-    const auto [x, w, bias, residual, y] = conv_operands(a);
+    const float* x = a.inputs[0].as<const float>();
+    const float* w = a.inputs[1].as<const float>();
+    const float* bias = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
+    const float* residual = a.inputs.size() > 3 ? a.inputs[3].as<const float>() : nullptr;
+    float* y = a.outputs[0].as<float>();
     const int64_t in_img = p_.in_c * p_.in_h * p_.in_w, out_img = p_.out_c * p_.out_h * p_.out_w;
     // One index space over batch x channel so small batches still split.
     parallel_for(a.pool, p_.batch * p_.in_c, [&](int64_t i0, int64_t i1) {

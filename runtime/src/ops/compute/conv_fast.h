@@ -9,21 +9,6 @@
 
 namespace synet::compute {
 
-// A Conv node's run-time operands: X, W, the optional bias and the fused
-// residual (inputs 2 and 3, see conv_op.cpp), and Y.
-struct ConvOperands {
-  const float* x;
-  const float* w;
-  const float* bias;
-  const float* residual;
-  float* y;
-};
-inline ConvOperands conv_operands(const KernelArgs& a) {
-  return {a.inputs[0].as<const float>(), a.inputs[1].as<const float>(),
-          a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr,
-          a.inputs.size() > 3 ? a.inputs[3].as<const float>() : nullptr, a.outputs[0].as<float>()};
-}
-
 enum class ConvAlgorithm { kReference, kPointwiseGemm, kImplicitGemm, kPixelMajorGemm, kWinograd, kDepthwise };
 
 // The algorithm for this geometry on `isa` (kScalar always gets kReference).

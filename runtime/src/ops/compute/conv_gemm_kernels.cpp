@@ -25,7 +25,10 @@ class ConvGemmKernel final : public Kernel {
   const char* name() const override { return name_.c_str(); }
 
   Status run(const KernelArgs& a) override {
-    const auto [x, w_packed_at_load, bias, residual, y] = conv_operands(a);
+    const float* x = a.inputs[0].as<const float>();
+    const float* bias = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
+    const float* residual = a.inputs.size() > 3 ? a.inputs[3].as<const float>() : nullptr;
+    float* y = a.outputs[0].as<float>();
     const int64_t in_plane = p_.in_h * p_.in_w, out_plane = p_.out_h * p_.out_w;
     const int64_t cin_g = p_.in_c / p_.group, cout_g = p_.out_c / p_.group;
     const size_t a_floats = plan_.packed_a_floats();

@@ -120,8 +120,10 @@ class ConvKernel final : public Kernel {
   explicit ConvKernel(const ConvParams& p) : p_(p) {}
   const char* name() const override { return "conv_f32_ref"; }
   Status run(const KernelArgs& a) override {
-    const auto [x, w, bias, residual, y] = conv_operands(a);
-    conv2d_f32_ref(p_, x, w, bias, residual, y, a.pool);
+    const float* bias = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
+    const float* residual = a.inputs.size() > 3 ? a.inputs[3].as<const float>() : nullptr;
+    conv2d_f32_ref(p_, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), bias, residual,
+                   a.outputs[0].as<float>(), a.pool);
     return {};
   }
 

@@ -43,7 +43,10 @@ class ConvPixelMajorKernel final : public Kernel {
   const char* name() const override { return name_.c_str(); }
 
   Status run(const KernelArgs& a) override {
-    const auto [x, w_packed_at_load, bias, residual, y] = conv_operands(a);
+    const float* x = a.inputs[0].as<const float>();
+    const float* bias = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
+    const float* residual = a.inputs.size() > 3 ? a.inputs[3].as<const float>() : nullptr;
+    float* y = a.outputs[0].as<float>();
     float* gemm_scratch = static_cast<float*>(a.scratch);
     float* cols = gemm_scratch + round16(plan_.scratch_bytes() / sizeof(float));
     float* yt = cols + round16(cols_floats());

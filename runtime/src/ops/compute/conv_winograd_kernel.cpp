@@ -44,7 +44,10 @@ class ConvWinogradKernel final : public Kernel {
   const char* name() const override { return name_.c_str(); }
 
   Status run(const KernelArgs& a) override {
-    const auto [x, w_packed_at_load, bias, residual, y] = conv_operands(a);
+    const float* x = a.inputs[0].as<const float>();
+    const float* bias = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
+    const float* residual = a.inputs.size() > 3 ? a.inputs[3].as<const float>() : nullptr;
+    float* y = a.outputs[0].as<float>();
     float* v = static_cast<float*>(a.scratch);
     const int64_t v_stride = p_.in_c * nb_;  // one frequency's packed B
     float* m = v + kWinoPoints * v_stride;
