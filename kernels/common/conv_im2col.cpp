@@ -125,8 +125,7 @@ void im2col_pack_a(const Im2colSource& s, int mr, int64_t k0, int64_t k1, float*
   const int64_t pixels = p.out_h * p.out_w;
   const int64_t k_total = p.in_c / p.group * p.kernel_h * p.kernel_w;
   const int64_t panel_stride = k_total * mr;
-  const bool pointwise = p.kernel_h == 1 && p.kernel_w == 1 && p.stride_h == 1 && p.stride_w == 1 &&
-                         p.pad_top == 0 && p.pad_left == 0 && p.out_h == p.in_h && p.out_w == p.in_w;
+  const bool pointwise = conv_is_pointwise(p);
   // One im2col row at a time, in chunks that stay in L1, then dealt out to
   // the panels MR floats at a time.
   constexpr int64_t kChunk = 960;  // a multiple of every MR (4, 6, 8, 12)

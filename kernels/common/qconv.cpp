@@ -80,8 +80,7 @@ Status qconv_create(const ConvParams& p, const int8_t* w, int32_t in_zp, IsaLeve
   c.in_zp = in_zp;
   c.threads = std::max(1, num_threads);
   const bool depthwise = p.group == p.in_c && p.group == p.out_c && p.kernel_h == 3 && p.kernel_w == 3;
-  const bool pointwise = p.kernel_h == 1 && p.kernel_w == 1 && p.stride_h == 1 && p.stride_w == 1 &&
-                         p.pad_top == 0 && p.pad_left == 0 && p.out_h == p.in_h && p.out_w == p.in_w;
+  const bool pointwise = conv_is_pointwise(p);
   if (depthwise) {
     c.algo = QConvAlgo::kDepthwise;
     c.dw_weights.assign(w, w + p.out_c * 9);

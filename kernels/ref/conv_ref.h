@@ -25,6 +25,13 @@ struct ConvParams {
   float clip_min = 0.f, clip_max = 0.f;
 };
 
+// 1x1, stride 1, no padding, same size out as in: the im2col matrix is the
+// input itself (each input channel plane is one row of B).
+inline bool conv_is_pointwise(const ConvParams& p) {
+  return p.kernel_h == 1 && p.kernel_w == 1 && p.stride_h == 1 && p.stride_w == 1 && p.pad_top == 0 &&
+         p.pad_left == 0 && p.out_h == p.in_h && p.out_w == p.in_w;
+}
+
 // bias: [out_c] or nullptr; residual: same shape as y or nullptr.
 // Parallel over batch x output channels; results do not depend on the thread count.
 void conv2d_f32_ref(const ConvParams& p, const float* x, const float* w, const float* bias, const float* residual,

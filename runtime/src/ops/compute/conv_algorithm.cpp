@@ -21,11 +21,6 @@ namespace {
 constexpr double kWinogradMaxWorkRatio = 0.6;
 constexpr int64_t kWinogradMinChannels = 16;
 
-bool is_pointwise(const ConvParams& p) {
-  return p.kernel_h == 1 && p.kernel_w == 1 && p.stride_h == 1 && p.stride_w == 1 && p.pad_top == 0 &&
-         p.pad_left == 0 && p.out_h == p.in_h && p.out_w == p.in_w;
-}
-
 bool winograd_pays(const ConvParams& p, IsaLevel isa) {
   if (p.kernel_h != 3 || p.kernel_w != 3 || p.stride_h != 1 || p.stride_w != 1 || p.group != 1) return false;
   if (p.in_c < kWinogradMinChannels || p.out_c < kWinogradMinChannels) return false;
@@ -52,7 +47,7 @@ ConvAlgorithm choose_conv_algorithm(const ConvParams& p, IsaLevel isa) {
   if (isa == IsaLevel::kScalar) return ConvAlgorithm::kReference;
   if (p.group > 1 && p.group == p.in_c && p.group == p.out_c) return ConvAlgorithm::kDepthwise;
   if (pixel_major_pays(p, isa)) return ConvAlgorithm::kPixelMajorGemm;
-  if (is_pointwise(p)) return ConvAlgorithm::kPointwiseGemm;
+  if (conv_is_pointwise(p)) return ConvAlgorithm::kPointwiseGemm;
   if (winograd_pays(p, isa)) return ConvAlgorithm::kWinograd;
   // Tiny groups (a few output channels each) would waste most of every
   // GEMM tile; the direct reference loop is as good there.
