@@ -116,6 +116,18 @@ bool epilogue_is_identity(const SgemmEpilogue& ep) {
          ep.act == ConvActivation::kNone;
 }
 
+// The C tile the next micro-kernel call reads (or writes) lies a row stride
+// apart per row and, once C outgrows L2 (a 2048-channel 1x1 at 30x40: 4.9 MB
+// per thread), comes from L3 on every K block: request it into L2 one call
+// (kc x MR x NR FMAs) ahead so its misses overlap that call's arithmetic
+// instead of stalling its store. Into L2 only (T1): pulled into L1 as well it
+// cost the ViT MatMuls, whose C stays in L2, a few per cent.
+inline void prefetch_tile(const float* t, int64_t ld, int mr, int nr, int64_t rows_left) {
+  const int rows = static_cast<int>(std::min<int64_t>(mr, rows_left));
+  for (int i = 0; i < rows; ++i)
+    for (int j = 0; j < nr; j += 16) __builtin_prefetch(t + i * ld + j, 0, 2);
+}
+
 // Panels [p0,p1) x [q0,q1) of C, all of K.
 void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
                    const SgemmEpilogue& ep, float* slot, int64_t p0, int64_t p1, int64_t q0, int64_t q1) {
@@ -165,6 +177,21 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
             const int64_t l1 = std::min(next_lines, (p - pm0 + 1) * lines_per_tile);
             for (int64_t l = (p - pm0) * lines_per_tile; l < l1; ++l) __builtin_prefetch(next_b + l * 64, 0, 2);
           }
+          // Prepacked A (weights) panels lie k * MR floats apart, so each
+          // call's kc x MR block is a fresh short stream the hardware
+          // prefetcher only picks up after the first misses. On the first
+          // N panel of this block (later ones find it in L2) fetch the next
+          // one ahead; that is what Winograd's 36 GEMMs, which reuse each
+          // weight over only two N panels, wait on.
+          if (a.packed && q == q0 && p + 1 < pm1) {
+            const char* next_a = reinterpret_cast<const char*>(a_base + (p + 1 - pm0) * a_stride);
+            const int64_t a_lines = kc * mr * static_cast<int64_t>(sizeof(float)) / 64;
+            for (int64_t l = 0; l < a_lines; ++l) __builtin_prefetch(next_a + l * 64, 0, 3);
+          }
+          if (p + 1 < pm1) prefetch_tile(c + (p + 1) * mr * ldc + q * nr, ldc, mr, nr, m - (p + 1) * mr);
+          if (last && ep.residual != nullptr && p + 1 < pm1)
+            prefetch_tile(ep.residual + (p + 1) * mr * ep.ld_residual + q * nr, ep.ld_residual, mr, nr,
+                          m - (p + 1) * mr);
           const int m_valid = static_cast<int>(std::min<int64_t>(mr, m - p * mr));
           SgemmTileEpilogue tep;
           const SgemmTileEpilogue* tep_ptr = nullptr;
