@@ -257,8 +257,18 @@ SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n,
   p.threads = std::max(1, num_threads);
   const size_t l1 = cpu != nullptr && cpu->l1d_bytes != 0 ? cpu->l1d_bytes : kFallbackL1;
   const size_t l2 = cpu != nullptr && cpu->l2_bytes != 0 ? cpu->l2_bytes : kFallbackL2;
-  // Half of L1 for the B panel: the rest holds the streaming A panel and C tile.
-  const int64_t kc_max = std::max<int64_t>(16, static_cast<int64_t>(l1 / 2 / (sizeof(float) * p.uk.nr)) / 8 * 8);
+  // Half of L1 for the B panel: the rest holds the streaming A panel and C
+  // tile. Every K block reads and writes all of C once, though, so when C
+  // outgrows L2 (lort's 2048-channel 1x1 layers at 30x40: 9.8 MB) those
+  // round trips go to L3, and a B panel the size of L1 (half the K blocks,
+  // some B reloads from L2) measured 2-4 % faster. The test is on all of C,
+  // not a thread's share, so that the summation order (K blocks) and with
+  // it the result do not depend on the thread count.
+  const size_t c_bytes = static_cast<size_t>(std::max<int64_t>(m, 0)) * static_cast<size_t>(std::max<int64_t>(n, 0)) *
+                         sizeof(float);
+  const size_t b_panel_budget = c_bytes > l2 ? l1 : l1 / 2;
+  const int64_t kc_max =
+      std::max<int64_t>(16, static_cast<int64_t>(b_panel_budget / (sizeof(float) * p.uk.nr)) / 8 * 8);
   // Even K blocks, so the last one is not a sliver.
   const int64_t blocks = ceil_div(std::max<int64_t>(k, 1), kc_max);
   p.kc = std::min(std::max<int64_t>(k, 1), round_up(ceil_div(std::max<int64_t>(k, 1), blocks), 4));

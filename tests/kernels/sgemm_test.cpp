@@ -184,12 +184,36 @@ TEST_P(SgemmIsaTest, ModelShapes) {
   // ViT linear (A = activations, B = packed weights).
   {
     const Problem p = make_problem(256, 1200, 1024, Ep::kAll, rng);
-    expect_close(run_driver(GetParam(), p, true, false, false, false, 2, &pool), run_ref(p), 1024, "conv1x1");
+    const auto two = run_driver(GetParam(), p, true, false, false, false, 2, &pool);
+    expect_close(two, run_ref(p), 1024, "conv1x1");
+    // C (1.2 MB) is larger than L2 here, which lengthens the K blocks; the
+    // thread count must still not change a bit.
+    const auto one = run_driver(GetParam(), p, true, false, false, false, 1, nullptr);
+    EXPECT_EQ(0, std::memcmp(one.data(), two.data(), one.size() * sizeof(float))) << "threads changed bits";
   }
   {
     const Problem p = make_problem(197, 768, 768, Ep::kColBias, rng);
     expect_close(run_driver(GetParam(), p, false, true, false, false, 2, &pool), run_ref(p), 768, "vit");
   }
+}
+
+// K blocks: a B panel in half of L1, or in all of it once C is larger than
+// L2 (each K block is a round trip of C through memory); never longer than K.
+TEST(SgemmPlan, KBlockFollowsTheCacheSizes) {
+  CpuFeatures cpu;
+  cpu.l1d_bytes = 48 * 1024;
+  cpu.l2_bytes = 1024 * 1024;
+  const IsaLevel isa = IsaLevel::kScalar;
+  const int nr = sgemm_ukernel(isa).nr;
+  const int64_t half_l1 = static_cast<int64_t>(cpu.l1d_bytes / 2 / (sizeof(float) * nr)) / 8 * 8;
+  const SgemmPlan small_c = sgemm_plan(isa, &cpu, 64, 64, 4096, 2);
+  EXPECT_LE(small_c.kc * nr * static_cast<int64_t>(sizeof(float)), static_cast<int64_t>(cpu.l1d_bytes / 2));
+  EXPECT_GE(small_c.kc, half_l1 * 3 / 4);
+  const SgemmPlan big_c = sgemm_plan(isa, &cpu, 2048, 1200, 4096, 2);
+  EXPECT_LE(big_c.kc * nr * static_cast<int64_t>(sizeof(float)), static_cast<int64_t>(cpu.l1d_bytes));
+  EXPECT_GT(big_c.kc, small_c.kc * 3 / 2);
+  EXPECT_EQ(sgemm_plan(isa, &cpu, 2048, 1200, 4096, 1).kc, big_c.kc) << "K blocks must not depend on threads";
+  EXPECT_EQ(sgemm_plan(isa, &cpu, 2048, 1200, 100, 2).kc, 100);
 }
 
 TEST_P(SgemmIsaTest, EmptyReductionIsEpilogueOfZero) {
