@@ -157,6 +157,15 @@ void compute_range(const QgemmPlan& plan, const QgemmWeights& w, const QgemmB& b
         pack_b_panel(plan, b, q * nr, k0, kc, pnr, rows, panel);
         for (int64_t p = pm0; p < pm1; ++p) {
           const std::byte* a = w.packed.data() + (p * a_panel_elems + (k0 / 4) * mr * 4) * esize;
+          // Weight panels lie K x MR bytes apart, so each call's block is a
+          // fresh short stream; on the block's first N panel (later ones
+          // find it in L2) fetch the next one ahead, as the FP32 driver
+          // does. lort_r50_psp INT8: -3 ms of 85 in alternated profiles.
+          if (q == q0 && p + 1 < pm1) {
+            const char* next_a = reinterpret_cast<const char*>(a + a_panel_elems * esize);
+            const int64_t a_lines = ceil_div(kc, 4) * mr * 4 * esize / 64;
+            for (int64_t l = 0; l < a_lines; ++l) __builtin_prefetch(next_a + l * 64, 0, 3);
+          }
           int32_t* tile = split ? acc + (q * m_panels + p) * mr * nr : own_tile;
           fn(ceil_div(kc, 4), a, panel, tile, !first);
           if (last) {
@@ -223,8 +232,15 @@ QgemmPlan qgemm_plan(const QgemmUkernel& uk, const CpuFeatures* cpu, int64_t m, 
   p.threads = std::max(1, num_threads);
   const size_t l1 = cpu != nullptr && cpu->l1d_bytes != 0 ? cpu->l1d_bytes : kFallbackL1;
   const size_t l2 = cpu != nullptr && cpu->l2_bytes != 0 ? cpu->l2_bytes : kFallbackL2;
-  // Half of L1 for the B panel: the rest holds the streaming weight panel.
-  const int64_t kc_max = std::max<int64_t>(64, static_cast<int64_t>(l1 / 2 / static_cast<size_t>(p.uk.nr)) / 16 * 16);
+  // The B panel (kc x NR bytes) may fill L1: the weight panel streaming past
+  // it is only MR x kc bytes, and every further K block is a round trip of
+  // the int32 accumulators (4 bytes per output) through memory. Against half
+  // of L1 this measured 4-13 % faster on lort's 30x40 layers and the PSP
+  // bottleneck (AVX-512 VNNI, kc 512 -> 1024). Capped at 1024: longer blocks
+  // gained nothing more, and narrow kernels (NEON's NR = 8) would otherwise
+  // take all of K in one block.
+  const int64_t kc_max =
+      std::min<int64_t>(1024, std::max<int64_t>(64, static_cast<int64_t>(l1 / static_cast<size_t>(p.uk.nr)) / 16 * 16));
   const int64_t kk = std::max<int64_t>(p.k4 * 4, 4);
   const int64_t blocks = ceil_div(kk, kc_max);  // even K blocks: the last is not a sliver
   p.kc = round_up(ceil_div(kk, blocks), 4);
