@@ -29,7 +29,7 @@ inline __m256 activate(__m256 v, const SgemmTileEpilogue& ep) {
 }
 
 void ukernel_6x16(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
-                  const SgemmTileEpilogue* ep) {
+                  const SgemmTileEpilogue* ep, const float* a_next) {
   __m256 acc[kMr][2];
 #pragma GCC unroll 6
   for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = _mm256_setzero_ps();
@@ -42,6 +42,7 @@ void ukernel_6x16(int64_t kc, const float* a, const float* b, float* c, int64_t 
       acc[i][0] = _mm256_fmadd_ps(ai, b0, acc[i][0]);
       acc[i][1] = _mm256_fmadd_ps(ai, b1, acc[i][1]);
     }
+    _mm_prefetch(reinterpret_cast<const char*>(a_next + k * kMr), _MM_HINT_T0);
     a += kMr;
     b += kNr;
   }

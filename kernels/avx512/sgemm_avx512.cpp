@@ -88,7 +88,7 @@ inline void store_tile(const __m512 (&acc)[MR][NV], float* c, int64_t ldc, int m
 }
 
 void ukernel_8x48(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
-                  const SgemmTileEpilogue* ep) {
+                  const SgemmTileEpilogue* ep, const float* a_next) {
   __m512 acc[kMr][3];
 #pragma GCC unroll 8
   for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = acc[i][2] = _mm512_setzero_ps();
@@ -103,6 +103,7 @@ void ukernel_8x48(int64_t kc, const float* a, const float* b, float* c, int64_t 
       acc[i][1] = _mm512_fmadd_ps(ai, b1, acc[i][1]);
       acc[i][2] = _mm512_fmadd_ps(ai, b2, acc[i][2]);
     }
+    _mm_prefetch(reinterpret_cast<const char*>(a_next + k * kMr), _MM_HINT_T0);
     a += kMr;
     b += kNr;
   }
@@ -118,7 +119,7 @@ constexpr int kMrNarrow = 12;
 constexpr int kNrNarrow = 32;
 
 void ukernel_12x32(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
-                   const SgemmTileEpilogue* ep) {
+                   const SgemmTileEpilogue* ep, const float* a_next) {
   __m512 acc[kMrNarrow][2];
 #pragma GCC unroll 12
   for (int i = 0; i < kMrNarrow; ++i) acc[i][0] = acc[i][1] = _mm512_setzero_ps();
@@ -132,6 +133,7 @@ void ukernel_12x32(int64_t kc, const float* a, const float* b, float* c, int64_t
       acc[i][0] = _mm512_fmadd_ps(ai, b0, acc[i][0]);
       acc[i][1] = _mm512_fmadd_ps(ai, b1, acc[i][1]);
     }
+    _mm_prefetch(reinterpret_cast<const char*>(a_next + k * kMrNarrow), _MM_HINT_T0);
     a += kMrNarrow;
     b += kNrNarrow;
   }

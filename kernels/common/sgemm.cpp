@@ -180,14 +180,11 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
           // Prepacked A (weights) panels lie k * MR floats apart, so each
           // call's kc x MR block is a fresh short stream the hardware
           // prefetcher only picks up after the first misses. On the first
-          // N panel of this block (later ones find it in L2) fetch the next
-          // one ahead; that is what Winograd's 36 GEMMs, which reuse each
-          // weight over only two N panels, wait on.
-          if (a.packed && q == q0 && p + 1 < pm1) {
-            const char* next_a = reinterpret_cast<const char*>(a_base + (p + 1 - pm0) * a_stride);
-            const int64_t a_lines = kc * mr * static_cast<int64_t>(sizeof(float)) / 64;
-            for (int64_t l = 0; l < a_lines; ++l) __builtin_prefetch(next_a + l * 64, 0, 3);
-          }
+          // N panel of this block (later ones find it in L2) the micro-kernel
+          // fetches the next one ahead; that is what Winograd's 36 GEMMs,
+          // which reuse each weight over only two N panels, wait on.
+          const float* a_cur = a_base + (p - pm0) * a_stride;
+          const float* a_next = a.packed && q == q0 && p + 1 < pm1 ? a_cur + a_stride : a_cur;
           if (p + 1 < pm1) prefetch_tile(c + (p + 1) * mr * ldc + q * nr, ldc, mr, nr, m - (p + 1) * mr);
           if (last && ep.residual != nullptr && p + 1 < pm1)
             prefetch_tile(ep.residual + (p + 1) * mr * ep.ld_residual + q * nr, ep.ld_residual, mr, nr,
@@ -205,8 +202,7 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
             tep.clip_max = ep.clip_max;
             tep_ptr = &tep;
           }
-          plan.uk.fn(kc, a_base + (p - pm0) * a_stride, b_panel, c + p * mr * ldc + q * nr, ldc, m_valid, n_valid,
-                     !first, tep_ptr);
+          plan.uk.fn(kc, a_cur, b_panel, c + p * mr * ldc + q * nr, ldc, m_valid, n_valid, !first, tep_ptr, a_next);
         }
       }
     }

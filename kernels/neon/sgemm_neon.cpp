@@ -35,7 +35,7 @@ inline float32x4_t activate(float32x4_t v, const SgemmTileEpilogue& ep) {
   acc[i][2] = vfmaq_laneq_f32(acc[i][2], b2, av, lane)
 
 void ukernel_8x12(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
-                  const SgemmTileEpilogue* ep) {
+                  const SgemmTileEpilogue* ep, const float* a_next) {
   float32x4_t acc[kMr][3];
   for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = acc[i][2] = vdupq_n_f32(0.f);
 #pragma GCC unroll 2
@@ -50,6 +50,7 @@ void ukernel_8x12(int64_t kc, const float* a, const float* b, float* c, int64_t 
     SYNET_NEON_ROW(5, a_hi, 1);
     SYNET_NEON_ROW(6, a_hi, 2);
     SYNET_NEON_ROW(7, a_hi, 3);
+    __builtin_prefetch(a_next + k * kMr);
     a += kMr;
     b += kNr;
   }

@@ -8,7 +8,7 @@ constexpr int kRefMr = 4;
 constexpr int kRefNr = 16;
 
 void ukernel_ref(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
-                 const SgemmTileEpilogue* ep) {
+                 const SgemmTileEpilogue* ep, const float* /*a_next: the reference fetches nothing ahead*/) {
   float acc[kRefMr * kRefNr] = {};
   for (int64_t k = 0; k < kc; ++k) {
     for (int i = 0; i < kRefMr; ++i)

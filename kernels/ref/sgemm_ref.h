@@ -39,8 +39,12 @@ struct SgemmTileEpilogue {
   float clip_min = 0.f, clip_max = 0.f;
 };
 
+// a_next is prefetched along with this call's loads, one MR-float step per
+// k: the A panel of the driver's next call, or this call's own when there is
+// none worth fetching (never null). Spread over the call so that the fetch
+// overlaps the FMAs instead of stalling on a burst of misses.
 using SgemmUkernelFn = void (*)(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n,
-                                bool accumulate, const SgemmTileEpilogue* ep);
+                                bool accumulate, const SgemmTileEpilogue* ep, const float* a_next);
 
 struct SgemmUkernel {
   SgemmUkernelFn fn = nullptr;
