@@ -159,15 +159,11 @@ void compute_range(const QgemmPlan& plan, const QgemmWeights& w, const QgemmB& b
           const std::byte* a = w.packed.data() + (p * a_panel_elems + (k0 / 4) * mr * 4) * esize;
           // Weight panels lie K x MR bytes apart, so each call's block is a
           // fresh short stream; on the block's first N panel (later ones
-          // find it in L2) fetch the next one ahead, as the FP32 driver
-          // does. lort_r50_psp INT8: -3 ms of 85 in alternated profiles.
-          if (q == q0 && p + 1 < pm1) {
-            const char* next_a = reinterpret_cast<const char*>(a + a_panel_elems * esize);
-            const int64_t a_lines = ceil_div(kc, 4) * mr * 4 * esize / 64;
-            for (int64_t l = 0; l < a_lines; ++l) __builtin_prefetch(next_a + l * 64, 0, 3);
-          }
+          // find it in L2) the micro-kernel fetches the next one along its
+          // k loop, as in the FP32 driver. lort_r50_psp INT8: -3 ms of 85.
+          const std::byte* a_next = q == q0 && p + 1 < pm1 ? a + a_panel_elems * esize : a;
           int32_t* tile = split ? acc + (q * m_panels + p) * mr * nr : own_tile;
-          fn(ceil_div(kc, 4), a, panel, tile, !first);
+          fn(ceil_div(kc, 4), a, panel, tile, !first, a_next);
           if (last) {
             const int m_valid = static_cast<int>(std::min<int64_t>(mr, m - p * mr));
             plan.uk.epilogue(tile, pnr, w.row_offset.data() + p * mr, p * mr, q * nr, m_valid, n_valid, ep);

@@ -164,8 +164,9 @@ inline void store_tile(QVec::I (&c)[MR][NV], int32_t* acc, bool accumulate) {
 // kS8x4 weights: one 32-bit broadcast per row and group feeds NV vpdpbusd.
 // kLinear: the broadcast side is the uint8 one (activations), the lanes int8.
 template <int MR, int NV, bool kLinear = false>
-void ukernel_dot(int64_t k4, const void* a_, const uint8_t* b, int32_t* acc, bool accumulate) {
+void ukernel_dot(int64_t k4, const void* a_, const uint8_t* b, int32_t* acc, bool accumulate, const void* a_next) {
   const auto* a = static_cast<const int8_t*>(a_);
+  const auto* an = static_cast<const char*>(a_next);
   QVec::I c[MR][NV];
 #pragma GCC unroll 16
   for (int i = 0; i < MR; ++i)
@@ -183,6 +184,7 @@ void ukernel_dot(int64_t k4, const void* a_, const uint8_t* b, int32_t* acc, boo
 #pragma GCC unroll 4
       for (int j = 0; j < NV; ++j) c[i][j] = kLinear ? QVec::dot(c[i][j], ai, bv[j]) : QVec::dot(c[i][j], bv[j], ai);
     }
+    _mm_prefetch(an + g * MR * 4, _MM_HINT_T0);
     a += MR * 4;
     b += NV * kL * 4;
   }
@@ -193,8 +195,9 @@ void ukernel_dot(int64_t k4, const void* a_, const uint8_t* b, int32_t* acc, boo
 // kS16x4 weights: per row and group, (w0, w2) and (w1, w3) broadcasts.
 // kLinear: the lanes hold int8 weights, so their bytes are sign-extended.
 template <int MR, int NV, bool kLinear = false>
-void ukernel_madd(int64_t k4, const void* a_, const uint8_t* b, int32_t* acc, bool accumulate) {
+void ukernel_madd(int64_t k4, const void* a_, const uint8_t* b, int32_t* acc, bool accumulate, const void* a_next) {
   const auto* a = static_cast<const int16_t*>(a_);
+  const auto* an = static_cast<const char*>(a_next);
   QVec::I c[MR][NV];
 #pragma GCC unroll 16
   for (int i = 0; i < MR; ++i)
@@ -219,6 +222,7 @@ void ukernel_madd(int64_t k4, const void* a_, const uint8_t* b, int32_t* acc, bo
         c[i][j] = QVec::add(c[i][j], QVec::madd16(odd[j], w13));
       }
     }
+    _mm_prefetch(an + g * MR * 4 * static_cast<int64_t>(sizeof(int16_t)), _MM_HINT_T0);
     a += MR * 4;
     b += NV * kL * 4;
   }

@@ -76,7 +76,8 @@ void compute_range(const QgemmPlan& plan, const QlinearWeightsView& w, const uin
         const int n_valid = static_cast<int>(std::min<int64_t>(nr, plan.n - q * nr));
         for (int64_t p = pm0; p < pm1; ++p) {
           int32_t* tile = split ? acc + (q * m_panels + p) * mr * nr : own_tile;
-          plan.uk.fn_linear(ceil_div(kc, 4), a_block + (p - pm0) * panel_elems * esize, b, tile, !first);
+          const std::byte* a_p = a_block + (p - pm0) * panel_elems * esize;
+          plan.uk.fn_linear(ceil_div(kc, 4), a_p, b, tile, !first, a_p);
           if (last) {
             const int m_valid = static_cast<int>(std::min<int64_t>(mr, plan.m - p * mr));
             plan.uk.epilogue_linear(tile, nr, w.col_offset + q * nr, p * mr, q * nr, m_valid, n_valid, ep);

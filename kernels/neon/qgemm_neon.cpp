@@ -18,7 +18,8 @@ namespace {
 constexpr int kMr = 4;
 constexpr int kNr = 8;
 
-void ukernel_4x8(int64_t k4, const void* a_, const uint8_t* b_, int32_t* acc, bool accumulate) {
+void ukernel_4x8(int64_t k4, const void* a_, const uint8_t* b_, int32_t* acc, bool accumulate, const void* a_next) {
+  const auto* an = static_cast<const int8_t*>(a_next);
   const auto* a = static_cast<const int8_t*>(a_);
   const auto* b = reinterpret_cast<const int8_t*>(b_);
   int32x4_t c[kMr][4];
@@ -40,6 +41,7 @@ void ukernel_4x8(int64_t k4, const void* a_, const uint8_t* b_, int32_t* acc, bo
     SYNET_QROW(2)
     SYNET_QROW(3)
 #undef SYNET_QROW
+    __builtin_prefetch(an + g * kMr * 4);
     a += kMr * 4;
     b += kNr * 4;
   }

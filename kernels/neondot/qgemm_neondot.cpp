@@ -17,7 +17,8 @@ namespace {
 constexpr int kMr = 8;
 constexpr int kNr = 12;
 
-void ukernel_8x12(int64_t k4, const void* a_, const uint8_t* b_, int32_t* acc, bool accumulate) {
+void ukernel_8x12(int64_t k4, const void* a_, const uint8_t* b_, int32_t* acc, bool accumulate, const void* a_next) {
+  const auto* an = static_cast<const int8_t*>(a_next);
   const auto* a = static_cast<const int8_t*>(a_);
   const auto* b = reinterpret_cast<const int8_t*>(b_);
   int32x4_t c[kMr][3];
@@ -39,6 +40,7 @@ void ukernel_8x12(int64_t k4, const void* a_, const uint8_t* b_, int32_t* acc, b
     SYNET_QDOT(6, a1, 2)
     SYNET_QDOT(7, a1, 3)
 #undef SYNET_QDOT
+    __builtin_prefetch(an + g * kMr * 4);
     a += kMr * 4;
     b += kNr * 4;
   }

@@ -17,7 +17,8 @@ constexpr int kNr = 16;
 
 // kLinear: A holds uint8 activations, B int8 weights (ref/qgemm_ref.h).
 template <bool kLinear>
-void ukernel_4x16(int64_t k4, const void* a_, const uint8_t* b_, int32_t* acc, bool accumulate) {
+void ukernel_4x16(int64_t k4, const void* a_, const uint8_t* b_, int32_t* acc, bool accumulate,
+                  const void* /*a_next: the reference fetches nothing ahead*/) {
   using AT = std::conditional_t<kLinear, uint8_t, int8_t>;
   using BT = std::conditional_t<kLinear, int8_t, uint8_t>;
   const auto* a = static_cast<const AT*>(a_);

@@ -101,10 +101,13 @@ void qgemm_ref(int64_t m, int64_t n, int64_t k, const int8_t* w, int64_t ldw, co
 // consecutive k of a column together, each byte B ^ b_xor (0x80 turns u8 into
 // s8 for sdot, i.e. B - 128; the driver corrects with the weight row sums).
 // fn computes the MR x NR tile of int32 sums over k4 groups into acc (row
-// stride NR), adding what acc holds when `accumulate`.
+// stride NR), adding what acc holds when `accumulate`. a_next is prefetched
+// along the k loop (one group step per k4): the driver's next A panel, or
+// this call's own when there is none worth fetching (never null).
 enum class QgemmALayout : uint8_t { kS8x4, kS16x4 };
 
-using QgemmUkernelFn = void (*)(int64_t k4, const void* a, const uint8_t* b, int32_t* acc, bool accumulate);
+using QgemmUkernelFn = void (*)(int64_t k4, const void* a, const uint8_t* b, int32_t* acc, bool accumulate,
+                                const void* a_next);
 // Epilogue over an MR x NR int32 tile: adds row_offset[i] (the zero-point
 // correction), then requantises into the m x n corner at (row0, col0) of ep.c.
 using QgemmTileEpilogueFn = void (*)(const int32_t* acc, int acc_ld, const int32_t* row_offset, int64_t row0,
