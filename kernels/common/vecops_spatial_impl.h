@@ -141,7 +141,16 @@ inline bool wide_avg_window(const PoolParams& p) {
   return p.dilation_w == 1 && p.kernel_w >= kWideKernel && p.out_w < kFewOutputs;
 }
 
-void avgpool_wide_rows(const PoolParams& p, const float* x, float* y, int64_t r0, int64_t r1) {
+// Per output row the window rows are summed once into column sums (full
+// vector loads along the input row; one masked tail per row), and each
+// window then reduces its span of the column sums. Loading every window row
+// with a masked load instead (14 of 16 lanes for lort's 10x14 bins, 2048
+// channels) took 3-6x as long on this machine, the masked loads dominating
+// the profile. Windows up to one vector wide add in the same order as that
+// did; wider ones sum each column first, within the tolerance above.
+constexpr int64_t kWideMaxCols = 2048;  // column-sum buffer on the stack
+
+void avgpool_wide_rows_direct(const PoolParams& p, const float* x, float* y, int64_t r0, int64_t r1) {
   for (int64_t r = r0; r < r1; ++r) {
     const int64_t plane = r / p.out_h, oh = r % p.out_h;
     const float* xp = x + plane * p.in_h * p.in_w;
@@ -161,6 +170,44 @@ void avgpool_wide_rows(const PoolParams& p, const float* x, float* y, int64_t r0
         if (c < c1) acc = acc + VecF::load_n(xr + c, static_cast<int>(c1 - c));
       }
       int64_t count = rows * (c1 > c0 ? c1 - c0 : 0);
+      if (p.count_include_pad)
+        count = pool_taps_in(h0, p.kernel_h, p.dilation_h, -p.pad_top, p.in_h + p.pad_bottom) *
+                pool_taps_in(w0, p.kernel_w, 1, -p.pad_left, p.in_w + p.pad_right);
+      y[r * p.out_w + ow] = count > 0 ? reduce_add(acc) / static_cast<float>(count) : 0.f;
+    }
+  }
+}
+
+void avgpool_wide_rows(const PoolParams& p, const float* x, float* y, int64_t r0, int64_t r1) {
+  if (p.in_w > kWideMaxCols) {
+    avgpool_wide_rows_direct(p, x, y, r0, r1);
+    return;
+  }
+  float colsum[kWideMaxCols + kSL];
+  const int64_t full = p.in_w / kSL * kSL;
+  const int tail = static_cast<int>(p.in_w - full);
+  for (int64_t r = r0; r < r1; ++r) {
+    const int64_t plane = r / p.out_h, oh = r % p.out_h;
+    const float* xp = x + plane * p.in_h * p.in_w;
+    const int64_t h0 = oh * p.stride_h - p.pad_top;
+    for (int64_t c = 0; c < full + (tail > 0 ? kSL : 0); c += kSL) VecF::zero().store(colsum + c);
+    int64_t rows = 0;  // window rows inside the input (the same for every window of this output row)
+    for (int64_t kh = 0; kh < p.kernel_h; ++kh) {
+      const int64_t ih = h0 + kh * p.dilation_h;
+      if (ih < 0 || ih >= p.in_h) continue;
+      ++rows;
+      const float* xr = xp + ih * p.in_w;
+      for (int64_t c = 0; c < full; c += kSL) (VecF::load(colsum + c) + VecF::load(xr + c)).store(colsum + c);
+      if (tail > 0) (VecF::load(colsum + full) + VecF::load_n(xr + full, tail)).store(colsum + full);
+    }
+    for (int64_t ow = 0; ow < p.out_w; ++ow) {
+      const int64_t w0 = ow * p.stride_w - p.pad_left;
+      const int64_t c0 = w0 > 0 ? w0 : 0, c1 = w0 + p.kernel_w < p.in_w ? w0 + p.kernel_w : p.in_w;
+      VecF acc = VecF::zero();
+      int64_t c = c0;
+      for (; c + kSL <= c1; c += kSL) acc = acc + VecF::load(colsum + c);
+      if (c < c1) acc = acc + VecF::load_n(colsum + c, static_cast<int>(c1 - c));
+      int64_t count = c1 > c0 ? rows * (c1 - c0) : 0;
       if (p.count_include_pad)
         count = pool_taps_in(h0, p.kernel_h, p.dilation_h, -p.pad_top, p.in_h + p.pad_bottom) *
                 pool_taps_in(w0, p.kernel_w, 1, -p.pad_left, p.in_w + p.pad_right);

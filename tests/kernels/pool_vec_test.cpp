@@ -110,6 +110,8 @@ TEST_P(PoolVec, WideWindowsPspBins) {
       {16, 30, 40, 15, 20, 15, 20, 1, 1, 0, 0, 0, 0, 0, 0},  // 2x2
       {16, 30, 42, 10, 14, 10, 14, 1, 1, 0, 0, 0, 0, 0, 0},  // 3x3 (input padded to 30x42)
       {16, 30, 40, 10, 14, 10, 13, 1, 1, 0, 0, 0, 0, 0, 0},  // 3x3 as lort's export has it: overlapping windows
+      {4, 30, 37, 5, 12, 5, 12, 2, 1, 1, 2, 2, 1, 0, 0},     // dilated rows, padding, a row tail of 5
+      {2, 9, 2100, 3, 300, 3, 300, 1, 1, 0, 0, 0, 0, 0, 0},  // rows wider than the column-sum buffer
       {8, 30, 40, 10, 10, 10, 10, 1, 1, 0, 0, 0, 0, 0, 0},   // 3x4
       {3, 20, 131, 4, 8, 4, 8, 1, 1, 0, 0, 0, 0, 0, 0},      // 16 outputs per row: the output-lane path
       {5, 31, 45, 11, 16, 10, 15, 1, 1, 2, 3, 1, 2, 1, 1},   // padded, count_include_pad
