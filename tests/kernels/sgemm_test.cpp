@@ -292,14 +292,19 @@ TEST_P(FastOpTest, MatMulConstantB) {
 // with tiny and tile-crossing M / N and a batch that does not split evenly.
 TEST_P(FastOpTest, MatMulConstantAOverABatch) {
   std::mt19937 rng(15);
-  const std::pair<Shape, Shape> cases[] = {{{6, 30}, {1, 37, 30, 6}}, {{13, 9}, {5, 9, 50}}, {{1, 4}, {3, 4, 1}}};
+  // Items narrower than a panel fold the batch into N (6 x 6 PSP bins, odd
+  // widths and heights); wider ones run one GEMM per item.
+  const std::pair<Shape, Shape> cases[] = {{{6, 30}, {1, 37, 30, 6}}, {{13, 9}, {5, 9, 50}}, {{1, 4}, {3, 4, 1}},
+                                           {{6, 30}, {1, 2048, 30, 6}}, {{7, 41}, {2, 3, 41, 5}},
+                                           {{9, 5}, {4, 5, 47}}};
   for (const auto& [as, bs] : cases) {
     SCOPED_TRACE(as.to_string() + " x " + bs.to_string());
     OpHarness h;
     h.node.op = OpType::kMatMul;
     h.add(as, randv(static_cast<size_t>(as.numel()), rng), true);
     h.add(bs, randv(static_cast<size_t>(bs.numel()), rng), false);
-    compare(h, "matmul_f32_const_a__");
+    const bool folded = bs[bs.rank - 1] < sgemm_ukernel(GetParam()).nr;
+    compare(h, folded ? "matmul_f32_const_a_folded__" : "matmul_f32_const_a__");
   }
 }
 

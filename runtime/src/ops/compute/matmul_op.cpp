@@ -254,6 +254,68 @@ class ConstantAMatMulKernel final : public Kernel {
   std::string name_;
 };
 
+// The same product when each item is narrower than a panel (the PSP's
+// 6-wide maps, where a 48-wide panel per item was 87 % padding and the 2048
+// small GEMMs took 0.5-0.8 ms): the batch folds into N. Column b * n + j of
+// one [m, batch * n] GEMM is column j of item b, gathered straight into the
+// B panels by the packer; the result is then scattered to [batch, m, n].
+// Every output is the same k-ordered sum by the same micro-kernel.
+class FoldedConstantAMatMulKernel final : public Kernel {
+ public:
+  FoldedConstantAMatMulKernel(MatMulPlan plan, const SgemmPlan& gp, AlignedFloats a)
+      : plan_(std::move(plan)), gp_(gp), a_(std::move(a)),
+        name_(std::string("matmul_f32_const_a_folded__") + gp.uk.name) {}
+  size_t scratch_bytes() const override { return result_bytes() + gp_.scratch_bytes(); }
+  const char* name() const override { return name_.c_str(); }
+  Status run(const KernelArgs& args) override {
+    const MatMulParams& p = plan_.p;
+    float* folded = static_cast<float*>(args.scratch);
+    const Gather g{this, args.inputs[1].as<const float>()};
+    SgemmOperand b;
+    b.pack_b = &Gather::pack;
+    b.pack_ctx = &g;
+    const SgemmOperand a{a_.data(), 0, false, true};
+    sgemm_run(gp_, a, b, folded, gp_.n, SgemmEpilogue{}, static_cast<std::byte*>(args.scratch) + result_bytes(),
+              args.pool);
+    float* y = args.outputs[0].as<float>();
+    parallel_for(args.pool, p.batch, [&](int64_t b0, int64_t b1) {
+      for (int64_t bi = b0; bi < b1; ++bi)
+        for (int64_t i = 0; i < p.m; ++i)
+          std::copy_n(folded + i * gp_.n + bi * p.n, p.n, y + (bi * p.m + i) * p.n);
+    });
+    return {};
+  }
+
+ private:
+  struct Gather {
+    const FoldedConstantAMatMulKernel* self;
+    const float* b;
+    static void pack(const void* ctx, int64_t col0, int64_t k0, int64_t kc, int nr, float* dst) {
+      const auto& g = *static_cast<const Gather*>(ctx);
+      const MatMulParams& p = g.self->plan_.p;
+      for (int jj = 0; jj < nr; ++jj) {
+        const int64_t col = col0 + jj;
+        if (col >= p.batch * p.n) {
+          for (int64_t kk = 0; kk < kc; ++kk) dst[kk * nr + jj] = 0.f;
+          continue;
+        }
+        const int64_t bi = col / p.n, j = col % p.n;
+        const std::vector<int64_t>& offs = g.self->plan_.b_offsets;
+        const float* src = g.b + (offs.empty() ? bi * p.k * p.n : offs[static_cast<size_t>(bi)]) + k0 * p.n + j;
+        for (int64_t kk = 0; kk < kc; ++kk) dst[kk * nr + jj] = src[kk * p.n];
+      }
+    }
+  };
+  size_t result_bytes() const {
+    return (static_cast<size_t>(plan_.p.m * gp_.n) * sizeof(float) + 63) / 64 * 64;
+  }
+
+  MatMulPlan plan_;
+  SgemmPlan gp_;
+  AlignedFloats a_;
+  std::string name_;
+};
+
 bool constant_data(const TensorInfo* t) { return t != nullptr && t->is_constant() && t->data != nullptr; }
 
 }  // namespace
@@ -276,6 +338,14 @@ Expected<std::unique_ptr<Kernel>> matmul_create(const NodeView& v, const KernelC
     return make_kernel<PackedBGemmKernel>("matmul_f32", gp, std::move(packed), false, k);
   }
   const TensorInfo* a = v.input(0);
+  if (config.isa != IsaLevel::kScalar && a->shape.rank == 2 && constant_data(a) && plan.p.batch > 1 &&
+      plan.p.n < sgemm_ukernel(config.isa).nr) {
+    const SgemmPlan gp =
+        sgemm_plan(config.isa, config.cpu, plan.p.m, plan.p.batch * plan.p.n, plan.p.k, config.num_threads);
+    AlignedFloats packed(gp.packed_a_floats());
+    sgemm_pack_a(gp, a->as<float>(), plan.p.k, false, packed.data());
+    return make_kernel<FoldedConstantAMatMulKernel>(std::move(plan), gp, std::move(packed));
+  }
   if (config.isa != IsaLevel::kScalar && a->shape.rank == 2 && constant_data(a) && plan.p.batch > 1) {
     const SgemmPlan gp = sgemm_plan(config.isa, config.cpu, plan.p.m, plan.p.n, plan.p.k, 1);
     AlignedFloats packed(gp.packed_a_floats());
