@@ -293,16 +293,21 @@ class FoldedConstantAMatMulKernel final : public Kernel {
     static void pack(const void* ctx, int64_t col0, int64_t k0, int64_t kc, int nr, float* dst) {
       const auto& g = *static_cast<const Gather*>(ctx);
       const MatMulParams& p = g.self->plan_.p;
-      for (int jj = 0; jj < nr; ++jj) {
-        const int64_t col = col0 + jj;
-        if (col >= p.batch * p.n) {
-          for (int64_t kk = 0; kk < kc; ++kk) dst[kk * nr + jj] = 0.f;
-          continue;
+      const std::vector<int64_t>& offs = g.self->plan_.b_offsets;
+      // Each column's source at row k0 (nullptr: past the last column); then
+      // the panel fills row by row, so its writes are contiguous.
+      constexpr int kChunk = 64;  // columns per pass (every kernel set's NR is at most 48)
+      for (int c = 0; c < nr; c += kChunk) {
+        const float* src[kChunk];
+        const int width = std::min(nr - c, kChunk);
+        for (int jj = 0; jj < width; ++jj) {
+          const int64_t col = col0 + c + jj, bi = col / p.n, j = col % p.n;
+          src[jj] = col >= p.batch * p.n ? nullptr
+                                         : g.b + (offs.empty() ? bi * p.k * p.n : offs[static_cast<size_t>(bi)]) +
+                                               k0 * p.n + j;
         }
-        const int64_t bi = col / p.n, j = col % p.n;
-        const std::vector<int64_t>& offs = g.self->plan_.b_offsets;
-        const float* src = g.b + (offs.empty() ? bi * p.k * p.n : offs[static_cast<size_t>(bi)]) + k0 * p.n + j;
-        for (int64_t kk = 0; kk < kc; ++kk) dst[kk * nr + jj] = src[kk * p.n];
+        for (int64_t kk = 0; kk < kc; ++kk)
+          for (int jj = 0; jj < width; ++jj) dst[kk * nr + c + jj] = src[jj] != nullptr ? src[jj][kk * p.n] : 0.f;
       }
     }
   };
