@@ -150,6 +150,16 @@ inline bool wide_avg_window(const PoolParams& p) {
 // did; wider ones sum each column first, within the tolerance above.
 constexpr int64_t kWideMaxCols = 2048;  // column-sum buffer on the stack
 
+// A window's sum `acc` (its `rows` in-image rows x `cols` in-image columns)
+// divided by the reference's count.
+inline float wide_window_average(const PoolParams& p, VecF acc, int64_t h0, int64_t w0, int64_t rows, int64_t cols) {
+  int64_t count = cols > 0 ? rows * cols : 0;
+  if (p.count_include_pad)
+    count = pool_taps_in(h0, p.kernel_h, p.dilation_h, -p.pad_top, p.in_h + p.pad_bottom) *
+            pool_taps_in(w0, p.kernel_w, 1, -p.pad_left, p.in_w + p.pad_right);
+  return count > 0 ? reduce_add(acc) / static_cast<float>(count) : 0.f;
+}
+
 void avgpool_wide_rows_direct(const PoolParams& p, const float* x, float* y, int64_t r0, int64_t r1) {
   for (int64_t r = r0; r < r1; ++r) {
     const int64_t plane = r / p.out_h, oh = r % p.out_h;
@@ -169,11 +179,7 @@ void avgpool_wide_rows_direct(const PoolParams& p, const float* x, float* y, int
         for (; c + kSL <= c1; c += kSL) acc = acc + VecF::load(xr + c);
         if (c < c1) acc = acc + VecF::load_n(xr + c, static_cast<int>(c1 - c));
       }
-      int64_t count = rows * (c1 > c0 ? c1 - c0 : 0);
-      if (p.count_include_pad)
-        count = pool_taps_in(h0, p.kernel_h, p.dilation_h, -p.pad_top, p.in_h + p.pad_bottom) *
-                pool_taps_in(w0, p.kernel_w, 1, -p.pad_left, p.in_w + p.pad_right);
-      y[r * p.out_w + ow] = count > 0 ? reduce_add(acc) / static_cast<float>(count) : 0.f;
+      y[r * p.out_w + ow] = wide_window_average(p, acc, h0, w0, rows, c1 - c0);
     }
   }
 }
@@ -207,11 +213,7 @@ void avgpool_wide_rows(const PoolParams& p, const float* x, float* y, int64_t r0
       int64_t c = c0;
       for (; c + kSL <= c1; c += kSL) acc = acc + VecF::load(colsum + c);
       if (c < c1) acc = acc + VecF::load_n(colsum + c, static_cast<int>(c1 - c));
-      int64_t count = c1 > c0 ? rows * (c1 - c0) : 0;
-      if (p.count_include_pad)
-        count = pool_taps_in(h0, p.kernel_h, p.dilation_h, -p.pad_top, p.in_h + p.pad_bottom) *
-                pool_taps_in(w0, p.kernel_w, 1, -p.pad_left, p.in_w + p.pad_right);
-      y[r * p.out_w + ow] = count > 0 ? reduce_add(acc) / static_cast<float>(count) : 0.f;
+      y[r * p.out_w + ow] = wide_window_average(p, acc, h0, w0, rows, c1 - c0);
     }
   }
 }
