@@ -3,6 +3,9 @@
 // % of the FMA peak measured at start (fma_peak.h):
 //   attention/fused/<isa>         the Attention op's kernel (flash, or the
 //                                 reference for scalar), as a session runs it
+//   attention/fused_int8_qk/<isa> the same op with INT8 scores (q_scale,
+//                                 q_zero_point, k_scale, as calibrate writes):
+//                                 Q·Kᵀ on the INT8 GEMM, softmax and P·V FP32
 //   attention/unfused_ops/<isa>   MatMul(Q, Kᵀ) -> Softmax -> MatMul(P, V) through
 //                                 the same OpDefs a graph without the fusion runs
 //   attention/unfused_sgemm/<isa> the packed SGEMM per head for both products
@@ -145,10 +148,14 @@ const auto g_q = randv(kHeads * kSeq * kDim, 1);
 const auto g_k = randv(kHeads * kSeq * kDim, 2);
 const auto g_v = randv(kHeads * kSeq * kDim, 3);
 
-void BM_Fused(benchmark::State& state, IsaLevel isa) {
+void BM_Fused(benchmark::State& state, IsaLevel isa, bool int8_scores) {
   const int threads = static_cast<int>(state.range(0));
+  std::vector<Attribute> attrs = {float_attr("scale", 0.125f)};
+  if (int8_scores)  // the operands lie in [-1, 1]
+    attrs.insert(attrs.end(), {float_attr("q_scale", 2.f / 255.f), int_attr("q_zero_point", 128),
+                               float_attr("k_scale", 1.f / 127.f)});
   OpRunner att(OpType::kAttention, {Shape{kHeads, kSeq, kDim}, Shape{kHeads, kSeq, kDim}, Shape{kHeads, kSeq, kDim}},
-               config(isa, threads), {float_attr("scale", 0.125f)});
+               config(isa, threads), attrs);
   if (!att.ok()) {
     state.SkipWithError("Attention op did not build");
     return;
@@ -220,7 +227,9 @@ void register_all() {
   for (IsaLevel isa : isas) {
     if (!isa_supported(isa, cpu_features())) continue;
     const std::string suffix = std::string("/") + isa_name(isa);
-    benchmark::RegisterBenchmark(("attention/fused" + suffix).c_str(), BM_Fused, isa)
+    benchmark::RegisterBenchmark(("attention/fused" + suffix).c_str(), BM_Fused, isa, false)
+        ->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("attention/fused_int8_qk" + suffix).c_str(), BM_Fused, isa, true)
         ->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("attention/unfused_ops" + suffix).c_str(), BM_UnfusedOps, isa)
         ->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);

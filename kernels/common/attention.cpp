@@ -11,7 +11,7 @@ namespace synet {
 
 const AttentionUkernel& attention_ukernel_portable() {
   static const AttentionUkernel k{attention_range, attention_slot_floats, kRows, kKeyChunk, kKeyTile,
-                                  "attn_f32_flash__portable"};
+                                  "attn_f32_flash__portable", attention_finish_rows};
   return k;
 }
 

@@ -34,6 +34,13 @@ class ThreadPool;
 using AttentionRangeFn = void (*)(const AttentionParams& p, const float* q, const float* k, const float* v,
                                   float* y, int64_t item_begin, int64_t item_end, float* slot);
 
+// The second half alone, for scores computed elsewhere (common/attention_q8.h):
+// rows [0, rows) of s (whole rows of S_k scores already multiplied by scale ·
+// log2(e), row stride lds a multiple of 16; lanes [S_k, lds) are overwritten)
+// -> softmax -> P·V -> y [rows][D_v]. o: rows x round_up(D_v, 16) floats, 64-byte aligned.
+using AttentionFinishFn = void (*)(const AttentionParams& p, float* s, int64_t lds, int64_t rows, const float* v,
+                                   float* y, float* o);
+
 struct AttentionUkernel {
   AttentionRangeFn run_range = nullptr;
   size_t (*slot_floats)(const AttentionParams& p) = nullptr;
@@ -41,6 +48,7 @@ struct AttentionUkernel {
   int key_chunk = 0;  // keys per Kᵀ panel (register tile width)
   int key_tile = 0;   // keys per online-softmax step (a multiple of key_chunk)
   const char* name = "";  // attn_f32_flash_<rows>x<key_chunk>__<isa>, as in profiles
+  AttentionFinishFn finish_rows = nullptr;
 };
 
 // The kernel set for `isa`; the portable (1-lane) build when that set is not

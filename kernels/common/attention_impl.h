@@ -235,6 +235,38 @@ __attribute__((noinline)) void softmax_tile(float* s, int64_t lds, int64_t n_pad
   }
 }
 
+// o[0, R) = (first ? 0 : o · alpha) + p[0, R)[0, n) · v[0, n) over all of
+// D_v, in output_tile's column chunks.
+template <int R>
+void accumulate_output(const AttentionParams& pr, const float* p, int64_t ldp, const float* v, int64_t n, float* o,
+                       int64_t ldo, const float* alpha, bool first) {
+  for (int64_t c0 = 0; c0 < pr.d_v; c0 += kDvVecs * kL) {
+    const int64_t cols = std::min<int64_t>(kDvVecs * kL, pr.d_v - c0);
+    const int cv = static_cast<int>(ceil_div(cols, kL));
+    const int rem = static_cast<int>(cols - (cv - 1) * kL);
+    with_const<1, kDvVecs>(cv, [&](auto cvc) {
+      if (rem == kL) {
+        output_tile<R, cvc.value, false>(p, ldp, v + c0, pr.d_v, n, o + c0, ldo, alpha, first, rem);
+      } else {
+        output_tile<R, cvc.value, true>(p, ldp, v + c0, pr.d_v, n, o + c0, ldo, alpha, first, rem);
+      }
+    });
+  }
+}
+
+// y[0, R) = o[0, R) / (the row sums kept as one vector per row).
+template <int R>
+void write_normalised(const AttentionParams& p, const float* o, int64_t ldo, const float* lsum, float* y) {
+  for (int i = 0; i < R; ++i) {
+    const VecF inv = VecF::set1(1.f / reduce_add(VecF::load(lsum + i * kL)));
+    const float* oi = o + i * ldo;
+    float* yi = y + i * p.d_v;
+    int64_t c = 0;
+    for (; c + kL <= p.d_v; c += kL) (VecF::load(oi + c) * inv).store(yi + c);
+    if (c < p.d_v) (VecF::load(oi + c) * inv).store_n(yi + c, static_cast<int>(p.d_v - c));
+  }
+}
+
 // Query rows [0, R) of one block: q, y point at the block's first row.
 template <int R>
 void attend_block(const AttentionParams& p, const float* q, const float* kt, const float* v, float* y,
@@ -257,27 +289,38 @@ void attend_block(const AttentionParams& p, const float* q, const float* kt, con
     }
     const bool first = t0 == 0;
     softmax_tile<R>(s, kKeyTile, ceil_div(n, kL) * kL, first, rmax, m, alpha, lsum);
-    for (int64_t c0 = 0; c0 < p.d_v; c0 += kDvVecs * kL) {
-      const int64_t cols = std::min<int64_t>(kDvVecs * kL, p.d_v - c0);
-      const int cv = static_cast<int>(ceil_div(cols, kL));
-      const int rem = static_cast<int>(cols - (cv - 1) * kL);
-      const float* vc = v + t0 * p.d_v + c0;
-      with_const<1, kDvVecs>(cv, [&](auto cvc) {
-        if (rem == kL) {
-          output_tile<R, cvc.value, false>(s, kKeyTile, vc, p.d_v, n, o + c0, lay.ldo, alpha, first, rem);
-        } else {
-          output_tile<R, cvc.value, true>(s, kKeyTile, vc, p.d_v, n, o + c0, lay.ldo, alpha, first, rem);
-        }
-      });
-    }
+    accumulate_output<R>(p, s, kKeyTile, v + t0 * p.d_v, n, o, lay.ldo, alpha, first);
   }
+  write_normalised<R>(p, o, lay.ldo, lsum, y);
+}
+
+// Rows [0, R) whose scores are already whole rows (S_k of them, in log2
+// units, row stride lds; lanes [S_k, round_up(S_k, L)) set to -inf here): one softmax
+// step over the whole row, then P·V and Y, as attend_block does per key tile.
+template <int R>
+void finish_block(const AttentionParams& p, float* s, int64_t lds, const float* v, float* y, float* o,
+                  int64_t ldo) {
+  alignas(64) float rmax[R * kL], lsum[R * kL];
+  float m[R] = {}, alpha[R] = {};
+  const int64_t n_pad = ceil_div(p.s_k, kL) * kL;
+#pragma GCC unroll 8
   for (int i = 0; i < R; ++i) {
-    const VecF inv = VecF::set1(1.f / reduce_add(VecF::load(lsum + i * kL)));
-    const float* oi = o + i * lay.ldo;
-    float* yi = y + i * p.d_v;
-    int64_t c = 0;
-    for (; c + kL <= p.d_v; c += kL) (VecF::load(oi + c) * inv).store(yi + c);
-    if (c < p.d_v) (VecF::load(oi + c) * inv).store_n(yi + c, static_cast<int>(p.d_v - c));
+    std::fill(s + i * lds + p.s_k, s + i * lds + n_pad, kNegInf);  // keys past S_k weigh 0
+    VecF mx = VecF::set1(kNegInf);
+    for (int64_t j = 0; j < n_pad; j += kL) mx = vmax(mx, VecF::load(s + i * lds + j));
+    mx.store(rmax + i * kL);
+  }
+  softmax_tile<R>(s, lds, n_pad, true, rmax, m, alpha, lsum);
+  accumulate_output<R>(p, s, lds, v, p.s_k, o, ldo, alpha, true);
+  write_normalised<R>(p, o, ldo, lsum, y);
+}
+
+void attention_finish_rows(const AttentionParams& p, float* s, int64_t lds, int64_t rows, const float* v, float* y,
+                           float* o) {
+  const int64_t ldo = ceil_div(p.d_v, kL) * kL;
+  for (int64_t i0 = 0; i0 < rows; i0 += kRows) {
+    const int rv = static_cast<int>(std::min<int64_t>(kRows, rows - i0));
+    with_const<1, kRows>(rv, [&](auto r) { finish_block<r.value>(p, s + i0 * lds, lds, v, y + i0 * p.d_v, o, ldo); });
   }
 }
 

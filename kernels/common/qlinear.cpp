@@ -110,15 +110,29 @@ QlinearWeightsView qlinear_pack_weights_into(const QgemmPlan& plan, const int8_t
     if (f >= plan.n || kk >= plan.k) return 0;
     return trans_w ? w[kk * ldw + f] : w[f * ldw + kk];
   };
+  // A feature's 4-k groups are 4 contiguous bytes of its row of W (when W is
+  // [F, K]), so those rows go in as 4-byte words, a row at a time: attention
+  // packs K this way per run, once per head.
+  const int64_t whole_groups = trans_w ? 0 : plan.k / 4;
   for (int64_t q = 0; q < panels; ++q)
-    for (int64_t g = 0; g < plan.k4; ++g)
-      for (int j = 0; j < nr; ++j)
-        for (int t = 0; t < 4; ++t) d[((q * plan.k4 + g) * nr + j) * 4 + t] = at(q * nr + j, 4 * g + t);
+    for (int j = 0; j < nr; ++j) {
+      const int64_t f = q * nr + j;
+      int8_t* col = d + (q * plan.k4 * nr + j) * 4;  // group g at col + g * nr * 4
+      int64_t g = 0;
+      if (f < plan.n)
+        for (; g < whole_groups; ++g) std::memcpy(col + g * nr * 4, w + f * ldw + 4 * g, 4);
+      for (; g < plan.k4; ++g)
+        for (int t = 0; t < 4; ++t) col[g * nr * 4 + t] = at(f, 4 * g + t);
+    }
   // sum_k (X - zx) W = sum_k (X ^ xor) W + (a_bias - zx) sum_k W, a_bias = 128 when X is shifted.
   const int32_t a_bias = plan.uk.b_xor == 0x80 ? 128 : 0;
   for (int64_t f = 0; f < panels * nr; ++f) {
     int32_t sum = 0;
-    for (int64_t kk = 0; kk < plan.k; ++kk) sum += at(f, kk);
+    if (!trans_w && f < plan.n) {
+      for (int64_t kk = 0; kk < plan.k; ++kk) sum += w[f * ldw + kk];
+    } else {
+      for (int64_t kk = 0; kk < plan.k; ++kk) sum += at(f, kk);
+    }
     col_offset[f] = (a_bias - x_zp) * sum;
   }
   return {static_cast<const std::byte*>(dst), col_offset};

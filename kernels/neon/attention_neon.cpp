@@ -5,7 +5,7 @@ namespace synet {
 
 const AttentionUkernel& attention_ukernel_neon() {
   static const AttentionUkernel k{attention_range, attention_slot_floats, kRows, kKeyChunk, kKeyTile,
-                                  "attn_f32_flash_6x16__neon"};
+                                  "attn_f32_flash_6x16__neon", attention_finish_rows};
   return k;
 }
 

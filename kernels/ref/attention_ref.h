@@ -32,4 +32,27 @@ size_t attention_ref_scratch_floats(const AttentionParams& p, int threads);
 void attention_f32_ref(const AttentionParams& p, const float* q, const float* k, const float* v, float* y,
                        float* scratch, int threads, ThreadPool* pool);
 
+// INT8 scores (the `Attention` op with q_scale / q_zero_point / k_scale, which
+// `synet calibrate` writes): Q and K are quantized per tensor as ONNX's
+// QuantizeLinear does, Q to uint8 with a zero point, K to int8 symmetric
+// (zero point 0, saturated to [-127, 127], as int8 weights are), and
+//   S[i][j] = float(Σ_d (q8[i][d] - q_zero_point) · k8[j][d]) · score_scale
+// with score_scale = q_scale · k_scale · scale (float, in that order), the
+// sum exact in int32. The softmax and the product with V stay in float, as in
+// attention_f32_ref: with P quantized to uint8 most of a ViT row's 197
+// probabilities round to 0 (docs/calibration.md measures what that costs).
+struct AttentionQ8Quant {
+  float q_scale = 1.f;
+  int32_t q_zero_point = 0;  // [0, 255]
+  float k_scale = 1.f;
+};
+float attention_q8_score_scale(const AttentionParams& p, const AttentionQ8Quant& qq);
+int8_t attention_q8_quantize_k(float x, float k_scale);  // the K rule above, one value
+
+// Per thread: one score row, one quantized query row and the quantized K of
+// one batch·head.
+size_t attention_q8_ref_scratch_bytes(const AttentionParams& p, int threads);
+void attention_q8_ref(const AttentionParams& p, const AttentionQ8Quant& qq, const float* q, const float* k,
+                      const float* v, float* y, void* scratch, int threads, ThreadPool* pool);
+
 }  // namespace synet

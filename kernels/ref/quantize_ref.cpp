@@ -15,12 +15,7 @@ template <class Q>
 void quantize(const float* x, Q* q, int64_t n, float scale, int32_t zp, ThreadPool* pool, float lo, float hi) {
   parallel_for(pool, (n + kChunk - 1) / kChunk, [&](int64_t c0, int64_t c1) {
     const int64_t end = std::min(n, c1 * kChunk);
-    for (int64_t i = c0 * kChunk; i < end; ++i) {
-      float v = x[i] / scale;
-      v = std::isnan(v) ? 0.f : std::nearbyint(v);
-      v = v + static_cast<float>(zp);
-      q[i] = static_cast<Q>(std::clamp(v, lo, hi));
-    }
+    for (int64_t i = c0 * kChunk; i < end; ++i) q[i] = static_cast<Q>(quantize_level(x[i], scale, zp, lo, hi));
   });
 }
 

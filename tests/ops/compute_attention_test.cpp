@@ -10,6 +10,7 @@
 
 #include "compute_test_util.h"
 #include "ops/op_def.h"
+#include "ref/attention_ref.h"
 #include "thread_pool.h"
 
 namespace synet {
@@ -159,12 +160,18 @@ TEST(ComputeAttention, ReferenceKernelMatchesDoublePrecision) {
 // create() with an optimized kernel set, run the way the executor does.
 std::vector<float> run_with_isa(IsaLevel isa, const Shape& qs, const Shape& ks, const Shape& vs,
                                 const std::vector<float>& q, const std::vector<float>& k, const std::vector<float>& v,
-                                float scale, bool k_transposed, std::string* kernel_name) {
+                                float scale, bool k_transposed, std::string* kernel_name,
+                                const AttentionQ8Quant* int8_scores = nullptr) {
   Node node;
   node.name = "attn";
   node.op = OpType::kAttention;
   node.set_attr_float("scale", scale);
   if (k_transposed) node.set_attr_int("k_transposed", 1);
+  if (int8_scores != nullptr) {
+    node.set_attr_float("q_scale", int8_scores->q_scale);
+    node.set_attr_int("q_zero_point", int8_scores->q_zero_point);
+    node.set_attr_float("k_scale", int8_scores->k_scale);
+  }
   node.inputs = {0, 1, 2};
   node.outputs = {3};
   TensorInfo ti[3], out;
@@ -221,6 +228,56 @@ TEST(ComputeAttention, OptimizedKernelSetsMatchScalar) {
     SCOPED_TRACE(isa_name(isa));
     const auto got = run_with_isa(isa, qs, ks, vs, q, k, v, 0.2f, false, &name);
     EXPECT_NE(name.find("flash"), std::string::npos) << name;
+    EXPECT_NE(name.find(isa_name(isa)), std::string::npos) << name;
+    testing::expect_near_all(got, want_d, 1e-5, 1e-5);
+    ++tested;
+  }
+  if (tested == 0) GTEST_SKIP() << "no optimized kernel set on this CPU";
+}
+
+TEST(ComputeAttention, Int8ScoreAttributesComeTogetherAndAreChecked) {
+  auto with = [](std::initializer_list<std::pair<const char*, double>> attrs) {
+    OpTest t = attention({2, 5, 8}, {2, 7, 8}, {2, 7, 4});
+    t.node().set_attr_float("scale", 1.f);
+    for (const auto& [name, value] : attrs) {
+      if (std::string(name) == "q_zero_point") t.node().set_attr_int(name, static_cast<int64_t>(value));
+      else t.node().set_attr_float(name, static_cast<float>(value));
+    }
+    return t.infer();
+  };
+  EXPECT_TRUE(with({{"q_scale", 0.01}, {"q_zero_point", 3}, {"k_scale", 0.02}}).ok());
+  expect_error(with({{"q_scale", 0.01}, {"k_scale", 0.02}}), {"attn", "q_zero_point", "2 of them"});
+  expect_error(with({{"q_scale", 0.01}, {"q_zero_point", 256}, {"k_scale", 0.02}}), {"q_zero_point = 256", "uint8"});
+  expect_error(with({{"q_scale", 0.0}, {"q_zero_point", 3}, {"k_scale", 0.02}}), {"q_scale = 0", "> 0"});
+  expect_error(with({{"q_scale", 0.01}, {"q_zero_point", 3}, {"k_scale", std::nan("")}}), {"k_scale = nan", "finite"});
+}
+
+// With INT8 scores every set runs the INT8 kernels (the scalar one the
+// reference) and they agree with each other as the FP32 sets do; the result
+// is not the FP32 one (the quantization is really applied).
+TEST(ComputeAttention, Int8ScoresRunOnEveryKernelSet) {
+  const Shape qs{2, 3, 53, 24}, ks{2, 3, 150, 24}, vs{2, 3, 150, 20};
+  const auto q = testing::random_floats(static_cast<size_t>(qs.numel()), 31);
+  const auto k = testing::random_floats(static_cast<size_t>(ks.numel()), 32);
+  const auto v = testing::random_floats(static_cast<size_t>(vs.numel()), 33);
+  AttentionQ8Quant qq;
+  qq.q_scale = 2.f / 255.f;  // random_floats lie in [-1, 1]
+  qq.q_zero_point = 128;
+  qq.k_scale = 1.f / 127.f;
+  std::string name;
+  const auto want = run_with_isa(IsaLevel::kScalar, qs, ks, vs, q, k, v, 2.f, false, &name, &qq);
+  EXPECT_EQ(name, "attention_q8_ref");
+  const auto fp32 = run_with_isa(IsaLevel::kScalar, qs, ks, vs, q, k, v, 2.f, false, &name);
+  double moved = 0;
+  for (size_t i = 0; i < want.size(); ++i) moved = std::max(moved, std::fabs(static_cast<double>(want[i]) - fp32[i]));
+  EXPECT_GT(moved, 1e-4);
+  const std::vector<double> want_d(want.begin(), want.end());
+  int tested = 0;
+  for (IsaLevel isa : {IsaLevel::kAvx2, IsaLevel::kAvx512, IsaLevel::kNeon}) {
+    if (!isa_supported(isa, cpu_features())) continue;
+    SCOPED_TRACE(isa_name(isa));
+    const auto got = run_with_isa(isa, qs, ks, vs, q, k, v, 2.f, false, &name, &qq);
+    EXPECT_EQ(name.rfind("attn_q8_", 0), 0u) << name;
     EXPECT_NE(name.find(isa_name(isa)), std::string::npos) << name;
     testing::expect_near_all(got, want_d, 1e-5, 1e-5);
     ++tested;

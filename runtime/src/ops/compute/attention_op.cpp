@@ -5,9 +5,16 @@
 // equal on all three: no broadcasting. Attribute `scale` is required, so a
 // node that means another attention (ONNX's own defaults scale to 1/sqrt(D))
 // cannot run with a silently different one.
+//
+// INT8 scores (written by `synet calibrate`): with q_scale, q_zero_point and
+// k_scale (all three or none), Q·Kᵀ runs on Q quantized to uint8 and K to
+// symmetric int8 (ref/attention_ref.h, attention_q8_ref); the softmax and
+// P·V stay FP32. Inputs and output stay float either way.
 #include <cmath>
+#include <utility>
 
 #include "common/attention.h"
+#include "common/attention_q8.h"
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
 #include "ref/attention_ref.h"
@@ -20,11 +27,38 @@ namespace {
 struct AttentionPlanned {
   AttentionParams p;
   Shape out;
+  bool int8_scores = false;
+  AttentionQ8Quant quant;
 };
+
+// The INT8 score attributes: all three or none, scales finite and > 0.
+Status plan_int8_scores(const NodeView& v, AttentionPlanned* plan) {
+  const int present = (v.node.find_attr("q_scale") != nullptr) + (v.node.find_attr("q_zero_point") != nullptr) +
+                      (v.node.find_attr("k_scale") != nullptr);
+  if (present == 0) return {};
+  if (present != 3)
+    return InvalidModel(cat(v.where(), "INT8 scores need all of q_scale, q_zero_point and k_scale, got ", present,
+                            " of them"));
+  AttentionQ8Quant& qq = plan->quant;
+  qq.q_scale = v.node.attr_float("q_scale", 0.f);
+  qq.k_scale = v.node.attr_float("k_scale", 0.f);
+  const int64_t zp = v.node.attr_int("q_zero_point", -1);
+  if (!(std::isfinite(qq.q_scale) && qq.q_scale > 0.f) || !(std::isfinite(qq.k_scale) && qq.k_scale > 0.f))
+    return InvalidModel(cat(v.where(), "q_scale = ", qq.q_scale, " and k_scale = ", qq.k_scale,
+                            " must be finite and > 0"));
+  if (zp < 0 || zp > 255) return InvalidModel(cat(v.where(), "q_zero_point = ", zp, " must be in [0, 255] (uint8)"));
+  qq.q_zero_point = static_cast<int32_t>(zp);
+  plan->int8_scores = true;
+  return {};
+}
 
 Expected<AttentionPlanned> plan_attention(const NodeView& v) {
   SYNET_RETURN_IF_ERROR(check_arity(v, 3, 3, 1, 1));
-  SYNET_RETURN_IF_ERROR(check_attrs(v, {{"scale", AttrType::kFloat}, {"k_transposed", AttrType::kInt}}));
+  SYNET_RETURN_IF_ERROR(check_attrs(v, {{"scale", AttrType::kFloat},
+                                        {"k_transposed", AttrType::kInt},
+                                        {"q_scale", AttrType::kFloat},
+                                        {"q_zero_point", AttrType::kInt},
+                                        {"k_scale", AttrType::kFloat}}));
   SYNET_RETURN_IF_ERROR(require_float(v, 0, "Q"));
   SYNET_RETURN_IF_ERROR(require_float(v, 1, "K"));
   SYNET_RETURN_IF_ERROR(require_float(v, 2, "V"));
@@ -71,6 +105,7 @@ Expected<AttentionPlanned> plan_attention(const NodeView& v) {
   plan.out = qs;
   plan.out[r - 1] = plan.p.d_v;
   SYNET_RETURN_IF_ERROR(check_shape(v, plan.out, "output Y"));
+  SYNET_RETURN_IF_ERROR(plan_int8_scores(v, &plan));
   return plan;
 }
 
@@ -105,6 +140,39 @@ class AttentionFlashKernel final : public Kernel {
   AttentionPlan plan_;
 };
 
+class AttentionQ8RefKernel final : public Kernel {
+ public:
+  AttentionQ8RefKernel(const AttentionParams& p, const AttentionQ8Quant& qq, int threads)
+      : p_(p), qq_(qq), threads_(threads < 1 ? 1 : threads) {}
+  size_t scratch_bytes() const override { return attention_q8_ref_scratch_bytes(p_, threads_); }
+  const char* name() const override { return "attention_q8_ref"; }
+  Status run(const KernelArgs& a) override {
+    attention_q8_ref(p_, qq_, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(),
+                     a.inputs[2].as<const float>(), a.outputs[0].as<float>(), a.scratch, threads_, a.pool);
+    return {};
+  }
+
+ private:
+  AttentionParams p_;
+  AttentionQ8Quant qq_;
+  int threads_;
+};
+
+class AttentionQ8Kernel final : public Kernel {
+ public:
+  explicit AttentionQ8Kernel(AttentionQ8Plan plan) : plan_(std::move(plan)) {}
+  size_t scratch_bytes() const override { return plan_.scratch_bytes(); }
+  const char* name() const override { return plan_.name.c_str(); }
+  Status run(const KernelArgs& a) override {
+    attention_q8_run(plan_, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(),
+                     a.inputs[2].as<const float>(), a.outputs[0].as<float>(), a.scratch, a.pool);
+    return {};
+  }
+
+ private:
+  AttentionQ8Plan plan_;
+};
+
 }  // namespace
 
 Status attention_infer(const NodeView& v) {
@@ -115,6 +183,12 @@ Status attention_infer(const NodeView& v) {
 
 Expected<std::unique_ptr<Kernel>> attention_create(const NodeView& v, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(AttentionPlanned plan, plan_attention(v));
+  if (plan.int8_scores) {
+    if (config.isa == IsaLevel::kScalar)
+      return make_kernel<AttentionQ8RefKernel>(plan.p, plan.quant, config.num_threads);
+    return make_kernel<AttentionQ8Kernel>(
+        attention_q8_plan(config.isa, config.cpu, plan.p, plan.quant, config.num_threads));
+  }
   if (config.isa == IsaLevel::kScalar) return make_kernel<AttentionRefKernel>(plan.p, config.num_threads);
   return make_kernel<AttentionFlashKernel>(attention_plan(attention_ukernel(config.isa), plan.p, config.num_threads));
 }
