@@ -18,10 +18,23 @@ int32_t input_at(const Node& n, int i) { return static_cast<size_t>(i) < n.input
 
 bool is_linear(const Node& n) { return n.op == OpType::kMatMul || n.op == OpType::kGemm; }
 
-bool quantizable(const Graph& g, const Node& n, const std::set<std::string>& keep) {
+// The fused attention's Q and K (inputs 0 and 1): calibrated, quantized
+// inside the op (attention_op.cpp), never as uint8 tensors of the graph.
+constexpr int kAttnQ = 0, kAttnK = 1;
+
+bool quantizable(const Graph& g, const Node& n, const std::set<std::string>& keep, bool int8_attention) {
   if (keep.count(n.name)) return false;
   if (n.op == OpType::kConv) return conv_fp32_reason(g, n).empty();
+  if (n.op == OpType::kAttention)
+    return int8_attention && n.inputs.size() == 3 && n.find_attr("q_scale") == nullptr;
   return is_linear(n) && linear_fp32_reason(g, n).empty();
+}
+
+// The symmetric int8 scale of the range uint8 params p stand for: the larger
+// side of [-zp · scale, (255 - zp) · scale] over 127 levels.
+float symmetric_scale(const QuantParams& p) {
+  const float lo = static_cast<float>(p.zero_point) * p.scale, hi = static_cast<float>(255 - p.zero_point) * p.scale;
+  return std::max(lo, hi) / 127.f;
 }
 
 // int8 weights [m, ...] with per-row scale max|w| / 127 (an all-zero row: 1).
@@ -50,7 +63,8 @@ std::string conv_fp32_reason(const Graph& g, const Node& n) {
   return "";
 }
 
-std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::string>& keep_fp32) {
+std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::string>& keep_fp32,
+                                            bool int8_attention) {
   std::vector<int32_t> out;
   auto add = [&](int32_t t) {
     if (t >= 0 && std::find(out.begin(), out.end(), t) == out.end()) out.push_back(t);
@@ -58,7 +72,12 @@ std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::
   const std::vector<int> readers = count_readers(g);
   for (size_t i = 0; i < g.nodes.size(); ++i) {
     const Node& n = g.nodes[i];
-    if (!quantizable(g, n, keep_fp32)) continue;
+    if (!quantizable(g, n, keep_fp32, int8_attention)) continue;
+    if (n.op == OpType::kAttention) {
+      add(input_at(n, kAttnQ));
+      add(input_at(n, kAttnK));
+      continue;
+    }
     add(input_at(n, kX));
     if (is_linear(n)) {
       add(match_linear(g, i, readers).y);  // after the fused bias Add, if any
@@ -70,10 +89,11 @@ std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::
   return out;
 }
 
-std::vector<std::string> quantizable_nodes(const Graph& g, const std::set<std::string>& keep_fp32) {
+std::vector<std::string> quantizable_nodes(const Graph& g, const std::set<std::string>& keep_fp32,
+                                           bool int8_attention) {
   std::vector<std::string> out;
   for (const Node& n : g.nodes)
-    if (quantizable(g, n, keep_fp32)) out.push_back(n.name);
+    if (quantizable(g, n, keep_fp32, int8_attention)) out.push_back(n.name);
   return out;
 }
 
@@ -96,7 +116,7 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
   std::set<std::string> keep = options.keep_fp32;
   keep.insert(options.sensitive.begin(), options.sensitive.end());
   std::vector<char> quant(g.nodes.size(), 0);
-  for (size_t i = 0; i < g.nodes.size(); ++i) quant[i] = quantizable(g, g.nodes[i], keep);
+  for (size_t i = 0; i < g.nodes.size(); ++i) quant[i] = quantizable(g, g.nodes[i], keep, options.int8_attention);
   // Linear layers: their bias Add (if fused) disappears into the QLinear.
   const std::vector<int> readers = count_readers(g);
   std::vector<LinearMatch> linear(g.nodes.size());
@@ -113,7 +133,8 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
     for (size_t k = 0; k < n.inputs.size(); ++k) {
       const int32_t t = n.inputs[k];
       if (t < 0) continue;
-      const bool u8_slot = static_cast<int>(k) == kX || (!is_linear(n) && static_cast<int>(k) == kResidual);
+      const bool u8_slot = n.op != OpType::kAttention &&
+                           (static_cast<int>(k) == kX || (!is_linear(n) && static_cast<int>(k) == kResidual));
       (quant[i] && u8_slot ? read_u8 : read_f32)[static_cast<size_t>(t)] = 1;
     }
   }
@@ -133,7 +154,7 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
     if (n.op != OpType::kMaxPool || n.inputs.size() != 1 || n.outputs.size() != 1 || n.inputs[0] < 0) continue;
     const int32_t x = n.inputs[0], z = n.outputs[0];
     const int px = producer[static_cast<size_t>(x)];
-    if (px < 0 || !quant[static_cast<size_t>(px)] || is_linear(g.nodes[static_cast<size_t>(px)])) continue;
+    if (px < 0 || !quant[static_cast<size_t>(px)] || g.nodes[static_cast<size_t>(px)].op != OpType::kConv) continue;
     if (readers[static_cast<size_t>(x)] != 1 || !read_u8[static_cast<size_t>(z)] || read_f32[static_cast<size_t>(z)])
       continue;
     if (!ranges.count(x)) continue;
@@ -178,7 +199,24 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
       q.nodes.push_back(std::move(pool));
       continue;
     }
+    if (quant[i] && n.op == OpType::kAttention) {
+      // Q uint8 with its zero point, K int8 symmetric over the same range.
+      SYNET_ASSIGN_OR_RETURN(QuantParams pq, params(input_at(n, kAttnQ)));
+      SYNET_ASSIGN_OR_RETURN(QuantParams pk, params(input_at(n, kAttnK)));
+      Node a = n;
+      a.set_attr_float("q_scale", pq.scale);
+      a.set_attr_int("q_zero_point", pq.zero_point);
+      a.set_attr_float("k_scale", symmetric_scale(pk));
+      q.nodes.push_back(std::move(a));
+      ++sum.quantized_attention;
+      continue;
+    }
     if (!quant[i]) {
+      if (n.op == OpType::kAttention && options.int8_attention) {
+        const std::string why = options.keep_fp32.count(n.name) ? "kept in FP32 by request"
+                                                                 : "sensitive (mixed precision)";
+        sum.fp32_attention.push_back(n.name + ": " + why);
+      }
       if (n.op == OpType::kConv || is_linear(n)) {
         const std::string why = options.keep_fp32.count(n.name)   ? "kept in FP32 by request"
                                 : options.sensitive.count(n.name) ? "sensitive (mixed precision)"

@@ -16,6 +16,13 @@
 // become QLinear (ops/compute/qlinear_op.cpp) by the same rules: int8
 // weights per output feature, the bias (Gemm's C, or MatMul's following bias
 // Add) fused; they have no residual or activation of their own.
+// With int8_attention (opt-in) the fused Attention op gets INT8 scores
+// (q_scale, q_zero_point, k_scale: Q·Kᵀ on uint8 Q and symmetric int8 K,
+// ref/attention_ref.h) from its Q and K ranges; its softmax and P·V stay
+// FP32, since a uint8 P loses most of a ViT row's small probabilities. Q and
+// K stay float tensors: the op quantizes them itself, so the head-split glue
+// before it is untouched. Opt-in because on the x86 CPUs measured it costs
+// accuracy and saves no time (docs/calibration.md, "INT8 attention").
 // Graph inputs and outputs keep their FP32 dtype, names and shapes, so a
 // quantized model is a drop-in replacement for the FP32 one.
 #pragma once
@@ -37,16 +44,21 @@ std::string conv_fp32_reason(const Graph& g, const Node& n);
 
 // The tensors quantize_graph needs ranges for: each quantizable Conv's input,
 // residual and output, each quantizable linear layer's input and output
-// (after its fused bias), in node order, without repeats.
-std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::string>& keep_fp32 = {});
+// (after its fused bias), each Attention's Q and K, in node order, without
+// repeats.
+std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::string>& keep_fp32 = {},
+                                            bool int8_attention = false);
 
-// The names of every Conv, MatMul and Gemm that quantize_graph would turn
-// into QConv / QLinear (the candidates of mixed precision), in node order.
-std::vector<std::string> quantizable_nodes(const Graph& g, const std::set<std::string>& keep_fp32 = {});
+// The names of every Conv, MatMul, Gemm and Attention that quantize_graph
+// would turn into QConv / QLinear / INT8 scores (the candidates of mixed
+// precision), in node order.
+std::vector<std::string> quantizable_nodes(const Graph& g, const std::set<std::string>& keep_fp32 = {},
+                                           bool int8_attention = false);
 
 struct QuantizeOptions {
   std::set<std::string> keep_fp32;  // Conv / MatMul / Gemm node names to leave in FP32 (asked for)
   std::set<std::string> sensitive;  // ... and those mixed precision sent back to FP32
+  bool int8_attention = false;      // INT8 scores for the Attention ops (opt-in, see above)
 };
 
 struct QuantizeSummary {
@@ -54,6 +66,8 @@ struct QuantizeSummary {
   std::vector<std::string> fp32;    // "name: reason" for Convs left in FP32
   int quantized_linear = 0;              // MatMul / Gemm now QLinear
   std::vector<std::string> fp32_linear;  // "name: reason" for MatMul / Gemm left in FP32
+  int quantized_attention = 0;              // fused Attention ops with INT8 scores (Q·Kᵀ)
+  std::vector<std::string> fp32_attention;  // "name: reason" for those left in FP32
   int quantize_nodes = 0, dequantize_nodes = 0;
 };
 

@@ -99,7 +99,7 @@ int cmd_calibrate(int argc, char** argv) {
       {"--method", "", true, false, "minmax | percentile | entropy | mse (default percentile)"},
       {"--percentile", "", true, false, "for --method percentile (default 99.99)"},
       {"--holdout", "", true, false, "images kept out of calibration to measure the cost (default: every 5th)"},
-      {"--keep-fp32", "", true, true, "a Conv, MatMul or Gemm node name to leave in FP32 (repeatable)"},
+      {"--keep-fp32", "", true, true, "a Conv, MatMul, Gemm or Attention node name to leave in FP32 (repeatable)"},
       {"--target-cosine", "", true, false,
        "keep the most sensitive layers (convolutions, linear layers) in FP32 until the output's held-out cosine vs FP32 "
        "reaches this"},
@@ -111,6 +111,9 @@ int cmd_calibrate(int argc, char** argv) {
       {"--qdq-onnx", "", true, false,
        "also write the calibration as a QDQ ONNX model (Q/DQ + int8 weights; ONNX Runtime runs it as QLinearConv); "
        "MODEL must be .onnx, opset >= 13"},
+      {"--int8-attention", "", false, false,
+       "also quantize attention's Q·Kᵀ (uint8 Q, int8 K; softmax and P·V stay FP32): costs a little accuracy and, on "
+       "the x86 CPUs measured, saves no time (docs/calibration.md)"},
       {"--threads", "-t", true, false, "inference threads (default 2)"},
       {"--input", "", true, true, "NAME:SHAPE for an .onnx model with symbolic input dims"},
   };
@@ -167,6 +170,7 @@ int cmd_calibrate(int argc, char** argv) {
     return 2;
   }
   const std::set<std::string> keep(args.all("--keep-fp32").begin(), args.all("--keep-fp32").end());
+  const bool int8_attention = args.has("--int8-attention");
 
   auto model = load_model_any(args.positional[0], args.all("--input"));
   if (!model.ok()) return fail("model", model.status());
@@ -226,7 +230,7 @@ int cmd_calibrate(int argc, char** argv) {
   }
 
   // 1. The observation graph.
-  const std::vector<int32_t> observed = calib::tensors_needing_ranges(fp32, keep);
+  const std::vector<int32_t> observed = calib::tensors_needing_ranges(fp32, keep, int8_attention);
   if (observed.empty()) return fail("model", Unsupported("no convolution or linear layer that INT8 can run"));
   Graph obs = fp32;
   for (int32_t t : observed)
@@ -336,6 +340,7 @@ int cmd_calibrate(int argc, char** argv) {
     calib::QuantizeOptions qo;
     qo.keep_fp32 = keep;
     qo.sensitive = sensitive;
+    qo.int8_attention = int8_attention;
     return calib::quantize_graph(fp32, params, qo, sum);
   };
 
@@ -356,7 +361,7 @@ int cmd_calibrate(int argc, char** argv) {
   };
   if ((args.has("--target-cosine") || masks) && !meets_targets(final_eval)) {
     // Every quantizable layer, convolution or linear, is a candidate.
-    const std::vector<std::string> layers = calib::quantizable_nodes(fp32, keep);
+    const std::vector<std::string> layers = calib::quantizable_nodes(fp32, keep, int8_attention);
     std::vector<std::pair<double, std::string>> drop;
     Progress bar{"sensitivity", layers.size()};
     for (size_t i = 0; i < layers.size(); ++i) {
@@ -425,8 +430,13 @@ int cmd_calibrate(int argc, char** argv) {
               summary.quantize_nodes, summary.dequantize_nodes);
   std::printf("  and %d of %d linear layers (MatMul / Gemm) in INT8\n", summary.quantized_linear,
               summary.quantized_linear + static_cast<int>(summary.fp32_linear.size()));
+  const int attention = summary.quantized_attention + static_cast<int>(summary.fp32_attention.size());
+  if (attention > 0)
+    std::printf("  and %d of %d attention ops with INT8 scores (Q·Kᵀ; softmax and P·V in FP32)\n",
+                summary.quantized_attention, attention);
   for (const std::string& s : summary.fp32) std::printf("  FP32: %s\n", s.c_str());
   for (const std::string& s : summary.fp32_linear) std::printf("  FP32: %s\n", s.c_str());
+  for (const std::string& s : summary.fp32_attention) std::printf("  FP32: %s\n", s.c_str());
   std::printf("\nactivation SQNR on %zu held-out images (uint8 round trip; worst first):\n", held_idx.size());
   std::printf("  %-40s %10s %12s %12s %4s\n", "tensor", "SQNR dB", "range lo", "range hi", "zp");
   for (size_t r = 0; r < order.size(); ++r) {
