@@ -1,6 +1,7 @@
 #include "common/conv_im2col.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 
 namespace synet {
@@ -65,17 +66,26 @@ void im2col_pack_panel(const void* source, int64_t col0, int64_t k0, int64_t kc,
 
 namespace {
 
-// Deals one row of `len` pixels out to the panels, MR floats each (MR a
-// compile-time constant, so each copy is a vector move, not a memcpy call).
+// Deals `rows` consecutive im2col rows (k, k+1, ...; row r at src[r], `len`
+// pixels each) out to the panels: panel q gets, for each row, its MR floats
+// at d + q * panel_stride + r * MR. Rows go in groups so that each panel
+// receives rows·MR contiguous floats per visit: the panels lie K·MR floats
+// apart (a multiple of 4 KiB for most layers, so every panel start falls in
+// one L1 set), and one MR-float row per visit kept 25 such streams evicting
+// each other (im2col_pack_a was 10 % of resnet50's run).
 template <int MR>
-void deal_row(const float* src, int64_t len, int64_t panel_stride, float* d) {
+void deal_rows(const float* const* src, int rows, int64_t len, int64_t panel_stride, float* d) {
   int64_t j = 0;
+  // memcpy of a constant MR floats is one vector move; the plain loop stayed
+  // scalar, as d might alias the rows.
   for (; j + MR <= len; j += MR, d += panel_stride)
-    for (int t = 0; t < MR; ++t) d[t] = src[j + t];
+    for (int r = 0; r < rows; ++r) std::memcpy(d + r * MR, src[r] + j, MR * sizeof(float));
   if (j < len) {
     const int rest = static_cast<int>(len - j);
-    for (int t = 0; t < rest; ++t) d[t] = src[j + t];
-    for (int t = rest; t < MR; ++t) d[t] = 0.f;
+    for (int r = 0; r < rows; ++r) {
+      for (int t = 0; t < rest; ++t) d[r * MR + t] = src[r][j + t];
+      for (int t = rest; t < MR; ++t) d[r * MR + t] = 0.f;
+    }
   }
 }
 
@@ -88,6 +98,24 @@ void im2col_full_row(const ConvParams& p, const float* xc, int64_t kh, int64_t k
   const int64_t ix0 = kw * p.dilation_w - p.pad_left;
   const int64_t t0 = std::min(ow, ix0 < 0 ? (-ix0 + sw - 1) / sw : 0);
   const int64_t t1 = std::max(t0, std::min(ow, ix0 >= p.in_w ? 0 : (p.in_w - 1 - ix0) / sw + 1));
+  if (sw == 1 && p.stride_h == 1 && p.in_w == ow && std::abs(ix0) < ow) {
+    // A "same" convolution: the row is the plane shifted by (dy, ix0), one
+    // contiguous copy; what wraps around a row edge lands in the columns
+    // outside [t0, t1), which are zeroed after it. Row by row this was 14
+    // short copies per row of a 14x14 map, mostly loop overhead.
+    const int64_t dy = kh * p.dilation_h - p.pad_top, plane = p.in_h * p.in_w;
+    const int64_t oy0 = std::clamp<int64_t>(-dy, 0, p.out_h), oy1 = std::clamp<int64_t>(p.in_h - dy, oy0, p.out_h);
+    const int64_t shift = dy * p.in_w + ix0;  // source index = output index + shift
+    const int64_t n0 = std::max(oy0 * ow, -shift), n1 = std::min(oy1 * ow, plane - shift);
+    std::fill(d, d + oy0 * ow, 0.f);
+    if (n1 > n0) std::memcpy(d + n0, xc + n0 + shift, static_cast<size_t>(n1 - n0) * sizeof(float));
+    for (int64_t oy = oy0; oy < oy1; ++oy) {
+      for (int64_t t = 0; t < t0; ++t) d[oy * ow + t] = 0.f;
+      for (int64_t t = t1; t < ow; ++t) d[oy * ow + t] = 0.f;
+    }
+    std::fill(d + oy1 * ow, d + p.out_h * ow, 0.f);
+    return;
+  }
   for (int64_t oy = 0; oy < p.out_h; ++oy, d += ow) {
     const int64_t iy = oy * p.stride_h - p.pad_top + kh * p.dilation_h;
     if (iy < 0 || iy >= p.in_h) {
@@ -105,17 +133,18 @@ void im2col_full_row(const ConvParams& p, const float* xc, int64_t kh, int64_t k
   }
 }
 
-void deal_row_any(int mr, const float* src, int64_t len, int64_t panel_stride, float* d) {
+void deal_rows_any(int mr, const float* const* src, int rows, int64_t len, int64_t panel_stride, float* d) {
   switch (mr) {
-    case 4: deal_row<4>(src, len, panel_stride, d); return;
-    case 6: deal_row<6>(src, len, panel_stride, d); return;
-    case 8: deal_row<8>(src, len, panel_stride, d); return;
-    case 12: deal_row<12>(src, len, panel_stride, d); return;
+    case 4: deal_rows<4>(src, rows, len, panel_stride, d); return;
+    case 6: deal_rows<6>(src, rows, len, panel_stride, d); return;
+    case 8: deal_rows<8>(src, rows, len, panel_stride, d); return;
+    case 12: deal_rows<12>(src, rows, len, panel_stride, d); return;
     default: break;
   }
   int64_t j = 0;
   for (; j < len; j += mr, d += panel_stride)
-    for (int t = 0; t < mr; ++t) d[t] = j + t < len ? src[j + t] : 0.f;
+    for (int r = 0; r < rows; ++r)
+      for (int t = 0; t < mr; ++t) d[r * mr + t] = j + t < len ? src[r][j + t] : 0.f;
 }
 
 }  // namespace
@@ -126,23 +155,29 @@ void im2col_pack_a(const Im2colSource& s, int mr, int64_t k0, int64_t k1, float*
   const int64_t k_total = p.in_c / p.group * p.kernel_h * p.kernel_w;
   const int64_t panel_stride = k_total * mr;
   const bool pointwise = conv_is_pointwise(p);
-  // One im2col row at a time, in chunks that stay in L1, then dealt out to
-  // the panels MR floats at a time.
-  constexpr int64_t kChunk = 960;  // a multiple of every MR (4, 6, 8, 12)
-  float row[kChunk];
-  for (int64_t k = k0; k < k1; ++k) {
+  const int64_t khw = p.kernel_h * p.kernel_w;
+  // kGroup im2col rows at a time, in pixel chunks that keep them in L1, then
+  // dealt out to the panels (deal_rows says why in groups).
+  constexpr int kGroup = 8;
+  constexpr int64_t kChunk = 480;  // a multiple of every MR (4, 6, 8, 12)
+  float rows[kGroup][kChunk];
+  const float* src[kGroup];
+  for (int64_t k = k0; k < k1; k += kGroup) {
+    const int g = static_cast<int>(std::min<int64_t>(kGroup, k1 - k));
     for (int64_t n0 = 0; n0 < pixels; n0 += kChunk) {
       const int64_t len = std::min(kChunk, pixels - n0);
-      const float* src = row;
-      if (pointwise) {
-        src = s.x + k * pixels + n0;
-      } else if (len == pixels) {
-        const int64_t khw = p.kernel_h * p.kernel_w;
-        im2col_full_row(p, s.x + (k / khw) * p.in_h * p.in_w, (k % khw) / p.kernel_w, k % p.kernel_w, row);
-      } else {
-        im2col_pack_panel(&s, n0, k, 1, static_cast<int>(len), row);
+      for (int r = 0; r < g; ++r) {
+        const int64_t kr = k + r;
+        src[r] = rows[r];
+        if (pointwise) {
+          src[r] = s.x + kr * pixels + n0;
+        } else if (len == pixels) {
+          im2col_full_row(p, s.x + (kr / khw) * p.in_h * p.in_w, (kr % khw) / p.kernel_w, kr % p.kernel_w, rows[r]);
+        } else {
+          im2col_pack_panel(&s, n0, kr, 1, static_cast<int>(len), rows[r]);
+        }
       }
-      deal_row_any(mr, src, len, panel_stride, dst + (n0 / mr) * panel_stride + k * mr);
+      deal_rows_any(mr, src, g, len, panel_stride, dst + (n0 / mr) * panel_stride + k * mr);
     }
   }
 }

@@ -181,6 +181,8 @@ TEST_P(ConvFastTest, PixelMajorSmallMaps) {
       {1, 16, 7, 8, 20, 3, 1, 2, 2, 2, 2, 2, 1, "clip", false, true},       // dilated
       {1, 8, 8, 7, 24, 3, 1, 1, 0, 2, 1, 0, 1, "relu", false, false},       // asymmetric padding
       {1, 12, 5, 6, 18, 5, 1, 1, 2, 2, 2, 2, 1, "", true, false},           // 5x5
+      {1, 10, 5, 3, 20, 3, 1, 4, 4, 4, 4, 4, 1, "relu", true, false},       // dilation wider than the map
+      {1, 9, 6, 5, 16, 3, 1, 1, 2, 1, 0, 1, 1, "", false, true},            // rows shifted past the top
   };
   for (const Geo& g : cases) check(g, "conv_f32_pixmajor__", rng);
   // Every map above is under 60 pixels, the limit (5 panels) for the
