@@ -15,6 +15,7 @@ if(TARGET synet_onnx_import)
   # QDQ ONNX export (`calibrate --qdq-onnx`): rewrites the ONNX ModelProto, so
   # it needs onnx + protobuf, which come with the importer.
   add_library(synet_qdq_export STATIC qdq_plan.cpp qdq_export.cpp)
-  target_link_libraries(synet_qdq_export PUBLIC synet_calibration synet_onnx_import synet_internal)
+  # qdq_plan matches linear layers with the quantizer's own code (linear_match.h).
+  target_link_libraries(synet_qdq_export PUBLIC synet_quantizer synet_calibration synet_onnx_import synet_internal)
   synet_set_warnings(synet_qdq_export)
 endif()

@@ -27,17 +27,36 @@ std::string importer_node_name(const NodeProto& n, int index) {
 }
 
 // Must match graph_quantizer.cpp's quantize_weights: our kernels run these
-// exact int8 values and scales, so the export must carry the same.
-void quantize_rows(const QdqConv& c, std::vector<int8_t>* q, std::vector<float>* scales) {
-  const int64_t m = c.w_shape[0];
-  *scales = int8_weight_scales(c.weights, m);
-  q->resize(c.weights.size());
-  const size_t per = c.weights.size() / static_cast<size_t>(m);
-  for (size_t r = 0; r < static_cast<size_t>(m); ++r)
+// exact int8 values and scales, so the export must carry the same. `w` is
+// [rows, ...]: a Conv's [M, C/group, kh, kw], a linear layer's [F, K].
+void quantize_rows(std::span<const float> w, int64_t rows, std::vector<int8_t>* q, std::vector<float>* scales) {
+  *scales = int8_weight_scales(w, rows);
+  q->resize(w.size());
+  const size_t per = w.size() / static_cast<size_t>(rows);
+  for (size_t r = 0; r < static_cast<size_t>(rows); ++r)
     for (size_t k = 0; k < per; ++k) {
-      const float v = std::nearbyint(c.weights[r * per + k] / (*scales)[r]);
+      const float v = std::nearbyint(w[r * per + k] / (*scales)[r]);
       (*q)[r * per + k] = static_cast<int8_t>(std::clamp(v, -127.f, 127.f));
     }
+}
+
+// [rows, cols] -> [cols, rows].
+std::vector<int8_t> transposed(const std::vector<int8_t>& a, int64_t rows, int64_t cols) {
+  std::vector<int8_t> t(a.size());
+  for (int64_t r = 0; r < rows; ++r)
+    for (int64_t c = 0; c < cols; ++c) t[static_cast<size_t>(c * rows + r)] = a[static_cast<size_t>(r * cols + c)];
+  return t;
+}
+
+// B as the ONNX node holds it: Gemm with transB = 1 [F, K], else [K, F].
+std::vector<int64_t> onnx_b_dims(const QdqLinear& l) {
+  return l.trans_b ? std::vector<int64_t>{l.features, l.k} : std::vector<int64_t>{l.k, l.features};
+}
+
+int64_t attr_int(const NodeProto& n, const std::string& name, int64_t fallback) {
+  for (const auto& a : n.attribute())
+    if (a.name() == name) return a.i();
+  return fallback;
 }
 
 class Rewriter {
@@ -101,6 +120,40 @@ class Rewriter {
     return {};
   }
 
+  // A MatMul / Gemm that is a QLinear in ours: int8 weights through a
+  // per-feature DequantizeLinear, Q/DQ on its input, on its output only when
+  // ours keeps that in uint8, and the bias as int32 through DequantizeLinear.
+  // The bias must be int32: ONNX Runtime 1.30 fuses a float-output layer
+  // (most of ours) only with a DQ on every input. It first turns MatMul + Add
+  // into Gemm, and Gemm(DQ, DQ, float C) with no Q after it stays a float
+  // Gemm; with an int32 C it becomes QGemm writing float. The rounding,
+  // at most half a step of x_scale * w_scale, is far below an output level.
+  Status plan_linear(const QdqLinear& l) {
+    const char* op = l.gemm ? "Gemm" : "MatMul";
+    auto it = by_name_.find(l.node);
+    if (it == by_name_.end()) return InvalidArgument(cat("QDQ export: no node '", l.node, "' in the ONNX file"));
+    NodeProto* mm = g_->mutable_node(it->second);
+    if (mm->op_type() != op || !is_default_onnx_domain(mm->domain()) || mm->input_size() < 2 || mm->output_size() != 1)
+      return InvalidArgument(cat("QDQ export: node '", l.node, "' is not a ", op));
+    const std::string where = cat("QDQ export: ", op, " '", l.node, "': ");
+    if (l.gemm && (attr_int(*mm, "transB", 0) != 0) != l.trans_b)
+      return InvalidArgument(where + "its transB differs from the imported graph's");
+    SYNET_ASSIGN_OR_RETURN(LinearSite site, linear_site(mm, l, where));
+    SYNET_RETURN_IF_ERROR(check_weight_dims(*mm, l, where));
+    SYNET_RETURN_IF_ERROR(want_qdq(mm->input(0), l.x));
+    if (!l.y_float || options_.quantize_float_outputs) SYNET_RETURN_IF_ERROR(want_qdq(site.out, l.y));
+    std::vector<int8_t> wq;
+    std::vector<float> ws;
+    quantize_rows(l.weights, l.features, &wq, &ws);
+    // Our rows are [F, K]; MatMul and Gemm without transB hold B as [K, F]
+    // with the features on axis 1.
+    if (!l.trans_b) wq = transposed(wq, l.features, l.k);
+    mm->set_input(1, weight_dq(l.node, onnx_b_dims(l), wq, ws, l.trans_b ? 0 : 1));
+    if (!l.bias.empty()) site.bias_reader->set_input(site.bias_slot, bias_dq(l.node, l.bias, l.x.scale, ws));
+    ++summary_.linears;
+    return {};
+  }
+
   // Inserts the activation Q/DQ pairs, drops what became dead, in node order.
   void finish() {
     std::vector<NodeProto> nodes = std::move(prologue_);
@@ -138,6 +191,31 @@ class Rewriter {
   QdqExportSummary summary() const { return summary_; }
 
  private:
+  // Where a linear layer's bias goes in (Gemm: C; MatMul: the constant side
+  // of the Add ours fused) and the tensor after it, which is what ours
+  // calibrated as the layer's output.
+  struct LinearSite {
+    NodeProto* bias_reader = nullptr;
+    int bias_slot = 2;
+    std::string out;
+  };
+  Expected<LinearSite> linear_site(NodeProto* mm, const QdqLinear& l, const std::string& where) {
+    LinearSite site{mm, 2, mm->output(0)};
+    if (l.gemm) {
+      const bool has_c = mm->input_size() > 2 && !mm->input(2).empty();
+      if (has_c == l.bias.empty()) return InvalidArgument(where + "its C differs from the imported graph's");
+      return site;
+    }
+    if (!l.bias_add) return site;
+    const int ai = sole_consumer_index(site.out);
+    if (ai < 0 || g_->node(ai).op_type() != "Add" || g_->node(ai).input_size() != 2)
+      return InvalidArgument(where + "its output does not go into one bias Add as in the imported graph");
+    site.bias_reader = g_->mutable_node(ai);
+    site.bias_slot = site.bias_reader->input(0) == site.out ? 1 : 0;
+    site.out = site.bias_reader->output(0);
+    return site;
+  }
+
   // The one node reading t (-1: none, several, or t is also a graph output).
   int sole_consumer_index(const std::string& t) const {
     auto it = consumers_.find(t);
@@ -192,42 +270,75 @@ class Rewriter {
     ++summary_.qdq_pairs;
   }
 
-  // Weights -> int8 + per-channel DQ; bias -> int32 (scale x_scale * w_scale) + DQ.
+  // A per-axis DequantizeLinear of constants, placed before every node.
+  std::string per_axis_dq(const std::string& node, const std::string& what, const std::string& q, const std::string& s,
+                          const std::string& z, int axis) {
+    NodeProto dq = make_node("DequantizeLinear", node + "_" + what + "_DequantizeLinear", {q, s, z},
+                             unique(node + "_" + what + "_dequantized"));
+    auto* a = dq.add_attribute();
+    a->set_name("axis");
+    a->set_type(onnx::AttributeProto::INT);
+    a->set_i(axis);
+    prologue_.push_back(dq);
+    return dq.output(0);
+  }
+
+  // int8 weights `wq` of shape `dims`, one scale per index of `axis`, zero point 0.
+  std::string weight_dq(const std::string& node, const std::vector<int64_t>& dims, const std::vector<int8_t>& wq,
+                        const std::vector<float>& ws, int axis) {
+    const int64_t m = static_cast<int64_t>(ws.size());
+    const std::vector<int8_t> wzp(ws.size(), 0);
+    const std::string q = add_initializer(node + "_weight_int8", TensorProto::INT8, dims, wq.data(), wq.size());
+    const std::string s = add_initializer(node + "_weight_scale", TensorProto::FLOAT, {m}, ws.data(), ws.size() * 4);
+    const std::string z = add_initializer(node + "_weight_zero_point", TensorProto::INT8, {m}, wzp.data(), wzp.size());
+    return per_axis_dq(node, "weight", q, s, z, axis);
+  }
+
+  // The bias as int32 with scale x_scale * w_scale[c], zero point 0: the form
+  // ONNX Runtime's QDQ selectors fuse (QLinearConv, QGemm).
+  std::string bias_dq(const std::string& node, const std::vector<float>& bias, float x_scale,
+                      const std::vector<float>& ws) {
+    const int64_t m = static_cast<int64_t>(bias.size());
+    std::vector<int32_t> bq(bias.size()), bzp(bias.size(), 0);
+    std::vector<float> bs(bias.size());
+    for (size_t r = 0; r < bq.size(); ++r) {
+      bs[r] = x_scale * ws[r];
+      const double v = std::nearbyint(static_cast<double>(bias[r]) / static_cast<double>(bs[r]));
+      bq[r] = static_cast<int32_t>(std::clamp(v, static_cast<double>(INT32_MIN), static_cast<double>(INT32_MAX)));
+    }
+    const std::string q = add_initializer(node + "_bias_int32", TensorProto::INT32, {m}, bq.data(), bq.size() * 4);
+    const std::string s = add_initializer(node + "_bias_scale", TensorProto::FLOAT, {m}, bs.data(), bs.size() * 4);
+    const std::string z = add_initializer(node + "_bias_zero_point", TensorProto::INT32, {m}, bzp.data(), bzp.size() * 4);
+    return per_axis_dq(node, "bias", q, s, z, 0);
+  }
+
+  // Weights -> int8 + per-channel DQ (axis 0); bias -> int32 + DQ.
   void quantize_constants(const QdqConv& c, NodeProto* conv) {
     std::vector<int8_t> wq;
     std::vector<float> ws;
-    quantize_rows(c, &wq, &ws);
     const int64_t m = c.w_shape[0];
-    std::vector<int64_t> dims(c.w_shape.dims.begin(), c.w_shape.dims.begin() + c.w_shape.rank);
-    auto per_axis_dq = [&](const std::string& what, const std::string& q, const std::string& s, const std::string& z) {
-      NodeProto dq = make_node("DequantizeLinear", c.node + "_" + what + "_DequantizeLinear", {q, s, z},
-                               unique(c.node + "_" + what + "_dequantized"));
-      auto* axis = dq.add_attribute();
-      axis->set_name("axis");
-      axis->set_type(onnx::AttributeProto::INT);
-      axis->set_i(0);
-      prologue_.push_back(dq);
-      return dq.output(0);
-    };
-    const std::vector<int8_t> wzp(static_cast<size_t>(m), 0);
-    conv->set_input(1, per_axis_dq("weight",
-                                   add_initializer(c.node + "_weight_int8", TensorProto::INT8, dims, wq.data(), wq.size()),
-                                   add_initializer(c.node + "_weight_scale", TensorProto::FLOAT, {m}, ws.data(), ws.size() * 4),
-                                   add_initializer(c.node + "_weight_zero_point", TensorProto::INT8, {m}, wzp.data(), wzp.size())));
+    quantize_rows(c.weights, m, &wq, &ws);
+    const std::vector<int64_t> dims(c.w_shape.dims.begin(), c.w_shape.dims.begin() + c.w_shape.rank);
+    conv->set_input(1, weight_dq(c.node, dims, wq, ws, 0));
     if (c.bias.empty()) return;
-    std::vector<int32_t> bq(static_cast<size_t>(m)), bzp(static_cast<size_t>(m), 0);
-    std::vector<float> bs(static_cast<size_t>(m));
-    for (size_t r = 0; r < bq.size(); ++r) {
-      bs[r] = c.x.scale * ws[r];
-      const double v = std::nearbyint(static_cast<double>(c.bias[r]) / static_cast<double>(bs[r]));
-      bq[r] = static_cast<int32_t>(std::clamp(v, static_cast<double>(INT32_MIN), static_cast<double>(INT32_MAX)));
-    }
-    const std::string b = per_axis_dq("bias",
-                                      add_initializer(c.node + "_bias_int32", TensorProto::INT32, {m}, bq.data(), bq.size() * 4),
-                                      add_initializer(c.node + "_bias_scale", TensorProto::FLOAT, {m}, bs.data(), bs.size() * 4),
-                                      add_initializer(c.node + "_bias_zero_point", TensorProto::INT32, {m}, bzp.data(), bzp.size() * 4));
+    const std::string b = bias_dq(c.node, c.bias, c.x.scale, ws);
     if (conv->input_size() < 3) conv->add_input(b);
     else conv->set_input(2, b);
+  }
+
+  // A B that is an initializer must have the layout the plan says (a
+  // mismatch would transpose the weights silently); a computed B (Constant,
+  // Transpose) is only replaced.
+  Status check_weight_dims(const NodeProto& mm, const QdqLinear& l, const std::string& where) const {
+    const std::vector<int64_t> want = onnx_b_dims(l);
+    for (const auto& t : g_->initializer())
+      if (t.name() == mm.input(1) && std::vector<int64_t>(t.dims().begin(), t.dims().end()) != want)
+        return InvalidArgument(
+            cat(where, "its weight '", t.name(), "' is not ", want[0], "x", want[1], " as in the imported graph"));
+    if (l.weights.size() != static_cast<size_t>(l.k * l.features))
+      return Internal(
+          cat(where, "the plan has ", l.weights.size(), " weights for ", l.k, "x", l.features, " (a SyNeT-RT bug)"));
+    return {};
   }
 
   // Initializers (and their graph-input entries) and Constant nodes nothing reads any more.
@@ -266,8 +377,8 @@ class Rewriter {
 
 }  // namespace
 
-Expected<std::string> qdq_onnx_bytes(std::span<const std::byte> onnx, const std::vector<QdqConv>& convs,
-                                     const QdqExportOptions& options, QdqExportSummary* summary) {
+Expected<std::string> qdq_onnx_bytes(std::span<const std::byte> onnx, const QdqPlan& plan, const QdqExportOptions& options,
+                                     QdqExportSummary* summary) {
   SYNET_ASSIGN_OR_RETURN(std::unique_ptr<onnx::ModelProto> model, parse_onnx_model(onnx));
   SYNET_ASSIGN_OR_RETURN(int64_t opset, check_onnx_header(*model));
   if (opset < 13)
@@ -277,7 +388,8 @@ Expected<std::string> qdq_onnx_bytes(std::span<const std::byte> onnx, const std:
     if (t.data_location() == TensorProto::EXTERNAL)
       return Unsupported(cat("QDQ export: initializer '", t.name(), "' has external data; re-export with weights inside"));
   Rewriter rw(model->mutable_graph(), options);
-  for (const QdqConv& c : convs) SYNET_RETURN_IF_ERROR(rw.plan_conv(c));
+  for (const QdqConv& c : plan.convs) SYNET_RETURN_IF_ERROR(rw.plan_conv(c));
+  for (const QdqLinear& l : plan.linears) SYNET_RETURN_IF_ERROR(rw.plan_linear(l));
   rw.finish();
   if (summary) {
     *summary = rw.summary();
@@ -288,13 +400,20 @@ Expected<std::string> qdq_onnx_bytes(std::span<const std::byte> onnx, const std:
   return out;
 }
 
-Status write_qdq_onnx(const std::string& onnx_path, const std::vector<QdqConv>& convs, const std::string& out_path,
+Expected<std::string> qdq_onnx_bytes(std::span<const std::byte> onnx, const std::vector<QdqConv>& convs,
+                                     const QdqExportOptions& options, QdqExportSummary* summary) {
+  QdqPlan plan;
+  plan.convs = convs;
+  return qdq_onnx_bytes(onnx, plan, options, summary);
+}
+
+Status write_qdq_onnx(const std::string& onnx_path, const QdqPlan& plan, const std::string& out_path,
                       const QdqExportOptions& options, QdqExportSummary* summary) {
   std::ifstream f(onnx_path, std::ios::binary);
   if (!f) return IoError(cat("cannot open ONNX file '", onnx_path, "'"));
   const std::string src((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   const std::span<const std::byte> bytes(reinterpret_cast<const std::byte*>(src.data()), src.size());
-  SYNET_ASSIGN_OR_RETURN(std::string out, qdq_onnx_bytes(bytes, convs, options, summary));
+  SYNET_ASSIGN_OR_RETURN(std::string out, qdq_onnx_bytes(bytes, plan, options, summary));
   std::ofstream o(out_path, std::ios::binary | std::ios::trunc);
   if (!o || !o.write(out.data(), static_cast<std::streamsize>(out.size())))
     return IoError(cat("cannot write '", out_path, "'"));

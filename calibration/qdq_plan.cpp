@@ -1,5 +1,9 @@
 #include "qdq_plan.h"
 
+#include <functional>
+
+#include "linear_match.h"
+
 namespace synet::calib {
 
 namespace {
@@ -14,8 +18,69 @@ const Node* find_conv(const Graph& g, const std::string& name) {
   return nullptr;
 }
 
-// The INT8 graph's nodes that are quantized compute (not Q/DQ at the edges).
-bool is_int8_compute(const Node& n) { return n.op == OpType::kQConv || n.op == OpType::kQLinear; }
+// Index of the MatMul / Gemm named `name` (-1: none): match_linear wants it.
+int find_linear(const Graph& g, const std::string& name) {
+  for (size_t i = 0; i < g.nodes.size(); ++i)
+    if ((g.nodes[i].op == OpType::kMatMul || g.nodes[i].op == OpType::kGemm) && g.nodes[i].name == name)
+      return static_cast<int>(i);
+  return -1;
+}
+
+std::vector<float> constant_floats(const Graph& g, int32_t t) {
+  const TensorInfo& c = g.tensors[static_cast<size_t>(t)];
+  return std::vector<float>(c.as<float>(), c.as<float>() + c.shape.numel());
+}
+
+// The calibrated parameters of a tensor of `fp32`, by index.
+using RangeOf = std::function<Expected<QuantParams>(int32_t t, const std::string& node)>;
+
+Expected<QdqConv> plan_conv(const Graph& fp32, const Node& q, const RangeOf& range,
+                            const std::map<std::string, QuantParams>& conv_out) {
+  const Node* c = find_conv(fp32, q.name);
+  if (c == nullptr) return InvalidArgument("QDQ export: QConv '" + q.name + "' has no Conv in the FP32 graph");
+  QdqConv e;
+  e.node = c->name;
+  e.activation = c->attr_string("activation", "");
+  const TensorInfo& w = fp32.tensors[static_cast<size_t>(c->inputs[kW])];
+  e.w_shape = w.shape;
+  e.weights = constant_floats(fp32, c->inputs[kW]);
+  if (const int32_t b = input_at(*c, kB); b >= 0) e.bias = constant_floats(fp32, b);
+  SYNET_ASSIGN_OR_RETURN(e.x, range(input_at(*c, kX), e.node));
+  SYNET_ASSIGN_OR_RETURN(e.y, range(c->outputs[0], e.node));
+  e.y_float = q.attr_string("output", "") == "float32";
+  if (const int32_t r = input_at(*c, kResidual); r >= 0) {
+    e.residual = true;
+    SYNET_ASSIGN_OR_RETURN(e.r, range(r, e.node));
+    auto it = conv_out.find(e.node);
+    if (it == conv_out.end())
+      return InvalidArgument("QDQ export: no range for the output of Conv '" + e.node + "' before its residual Add");
+    e.conv_out = it->second;
+  }
+  return e;
+}
+
+// The same match_linear / linear_weights_fk graph_quantizer runs on the same
+// graph: same rows, same bias, same input and output tensors.
+Expected<QdqLinear> plan_linear(const Graph& fp32, const Node& q, const RangeOf& range,
+                                const std::vector<int>& readers) {
+  const int i = find_linear(fp32, q.name);
+  if (i < 0) return InvalidArgument("QDQ export: QLinear '" + q.name + "' has no MatMul or Gemm in the FP32 graph");
+  const Node& n = fp32.nodes[static_cast<size_t>(i)];
+  const LinearMatch m = match_linear(fp32, static_cast<size_t>(i), readers);
+  QdqLinear e;
+  e.node = n.name;
+  e.gemm = n.op == OpType::kGemm;
+  e.trans_b = e.gemm && n.attr_int("transB", 0) != 0;
+  e.k = m.k;
+  e.features = m.features;
+  e.weights = linear_weights_fk(fp32, n, m);
+  if (m.bias >= 0) e.bias = constant_floats(fp32, m.bias);
+  e.bias_add = m.fused_add >= 0;
+  SYNET_ASSIGN_OR_RETURN(e.x, range(m.x, e.node));
+  SYNET_ASSIGN_OR_RETURN(e.y, range(m.y, e.node));
+  e.y_float = q.attr_string("output", "") == "float32";
+  return e;
+}
 
 }  // namespace
 
@@ -29,10 +94,8 @@ std::vector<std::string> qdq_residual_convs(const Graph& fp32, const Graph& int8
   return out;
 }
 
-Expected<std::vector<QdqConv>> plan_qdq_convs(const Graph& fp32, const Graph& int8,
-                                              const std::map<int32_t, QuantParams>& ranges,
-                                              const std::map<std::string, QuantParams>& conv_out,
-                                              std::vector<std::string>* skipped) {
+Expected<QdqPlan> plan_qdq(const Graph& fp32, const Graph& int8, const std::map<int32_t, QuantParams>& ranges,
+                           const std::map<std::string, QuantParams>& conv_out) {
   // A MaxPool our graph runs on uint8 quantizes its output with its input's
   // parameters (graph_quantizer.cpp); the QDQ model must round there alike.
   std::map<int32_t, QuantParams> shared = ranges;
@@ -43,45 +106,26 @@ Expected<std::vector<QdqConv>> plan_qdq_convs(const Graph& fp32, const Graph& in
       if (f.op == OpType::kMaxPool && f.name == p.name && !f.inputs.empty() && shared.count(f.inputs[0]))
         shared[f.outputs[0]] = shared[f.inputs[0]];
   }
-  auto range = [&](int32_t t, const std::string& conv) -> Expected<QuantParams> {
+  const RangeOf range = [&](int32_t t, const std::string& node) -> Expected<QuantParams> {
     auto it = shared.find(t);
     if (t < 0 || it == shared.end())
-      return InvalidArgument("QDQ export: no calibration range for a tensor of Conv '" + conv + "'");
+      return InvalidArgument("QDQ export: no calibration range for a tensor of node '" + node + "'");
     return it->second;
   };
-  std::vector<QdqConv> out;
+  const std::vector<int> readers = count_readers(fp32);
+  QdqPlan plan;
   for (const Node& q : int8.nodes) {
-    if (!is_int8_compute(q)) continue;
-    if (q.op != OpType::kQConv) {
-      if (skipped) skipped->push_back(q.name);
-      continue;
+    if (q.op == OpType::kQConv) {
+      SYNET_ASSIGN_OR_RETURN(QdqConv c, plan_conv(fp32, q, range, conv_out));
+      plan.convs.push_back(std::move(c));
+    } else if (q.op == OpType::kQLinear) {
+      SYNET_ASSIGN_OR_RETURN(QdqLinear l, plan_linear(fp32, q, range, readers));
+      plan.linears.push_back(std::move(l));
+    } else if (q.op == OpType::kAttention && q.find_attr("q_scale") != nullptr) {
+      plan.float_in_qdq.push_back(q.name);
     }
-    const Node* c = find_conv(fp32, q.name);
-    if (c == nullptr) return InvalidArgument("QDQ export: QConv '" + q.name + "' has no Conv in the FP32 graph");
-    QdqConv e;
-    e.node = c->name;
-    e.activation = c->attr_string("activation", "");
-    const TensorInfo& w = fp32.tensors[static_cast<size_t>(c->inputs[kW])];
-    e.w_shape = w.shape;
-    e.weights.assign(w.as<float>(), w.as<float>() + w.shape.numel());
-    if (const int32_t b = input_at(*c, kB); b >= 0) {
-      const TensorInfo& bt = fp32.tensors[static_cast<size_t>(b)];
-      e.bias.assign(bt.as<float>(), bt.as<float>() + bt.shape.numel());
-    }
-    SYNET_ASSIGN_OR_RETURN(e.x, range(input_at(*c, kX), e.node));
-    SYNET_ASSIGN_OR_RETURN(e.y, range(c->outputs[0], e.node));
-    e.y_float = q.attr_string("output", "") == "float32";
-    if (const int32_t r = input_at(*c, kResidual); r >= 0) {
-      e.residual = true;
-      SYNET_ASSIGN_OR_RETURN(e.r, range(r, e.node));
-      auto it = conv_out.find(e.node);
-      if (it == conv_out.end())
-        return InvalidArgument("QDQ export: no range for the output of Conv '" + e.node + "' before its residual Add");
-      e.conv_out = it->second;
-    }
-    out.push_back(std::move(e));
   }
-  return out;
+  return plan;
 }
 
 }  // namespace synet::calib

@@ -63,18 +63,19 @@ Expected<std::map<std::string, calib::QuantParams>> observe_pre_add(const QdqReq
 Status write_calibration_qdq(const QdqRequest& req) {
   const std::vector<std::string> residual = calib::qdq_residual_convs(*req.fp32, *req.int8);
   SYNET_ASSIGN_OR_RETURN(auto pre_add, observe_pre_add(req, residual));
-  std::vector<std::string> skipped;
-  SYNET_ASSIGN_OR_RETURN(auto convs, calib::plan_qdq_convs(*req.fp32, *req.int8, *req.ranges, pre_add, &skipped));
+  SYNET_ASSIGN_OR_RETURN(calib::QdqPlan plan, calib::plan_qdq(*req.fp32, *req.int8, *req.ranges, pre_add));
   calib::QdqExportOptions options;
   for (const Node& n : req.fp32->nodes)
     if (n.op == OpType::kBatchNormalization) options.unfolded_batchnorms.insert(n.name);
   calib::QdqExportSummary sum;
-  SYNET_RETURN_IF_ERROR(calib::write_qdq_onnx(req.onnx_path, convs, req.out_path, options, &sum));
-  std::printf("wrote %s (QDQ ONNX, opset %lld): %d Conv(s) with int8 weights, %d activation Q/DQ pairs, "
-              "%d BatchNormalization folded, %zu residual range(s) from an unfused pass\n",
-              req.out_path.c_str(), static_cast<long long>(sum.opset), sum.convs, sum.qdq_pairs, sum.folded_batchnorm,
-              residual.size());
-  for (const std::string& s : skipped) std::printf("  QDQ: '%s' is INT8 here but stays FP32 in the QDQ model\n", s.c_str());
+  SYNET_RETURN_IF_ERROR(calib::write_qdq_onnx(req.onnx_path, plan, req.out_path, options, &sum));
+  std::printf("wrote %s (QDQ ONNX, opset %lld): %d Conv(s) with int8 weights, %d linear layer(s) (MatMul / Gemm) "
+              "with int8 weights, %d activation Q/DQ pairs, %d BatchNormalization folded, %zu residual range(s) "
+              "from an unfused pass\n",
+              req.out_path.c_str(), static_cast<long long>(sum.opset), sum.convs, sum.linears, sum.qdq_pairs,
+              sum.folded_batchnorm, residual.size());
+  for (const std::string& n : plan.float_in_qdq)
+    std::printf("  QDQ: attention '%s' has INT8 scores here but runs in float in the QDQ model\n", n.c_str());
   return {};
 }
 

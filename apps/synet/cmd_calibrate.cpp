@@ -109,7 +109,8 @@ int cmd_calibrate(int argc, char** argv) {
        "with --masks: keep the most sensitive layers in FP32 until the held-out MaxF is within this of FP32's"},
       {"--trt-cache", "", true, false, "also write the ranges as a TensorRT INT8 calibration cache"},
       {"--qdq-onnx", "", true, false,
-       "also write the calibration as a QDQ ONNX model (Q/DQ + int8 weights; ONNX Runtime runs it as QLinearConv); "
+       "also write the calibration as a QDQ ONNX model (Q/DQ + int8 weights; ONNX Runtime runs its Convs as "
+       "QLinearConv and its linear layers as QGemm / MatMulIntegerToFloat); "
        "MODEL must be .onnx, opset >= 13"},
       {"--int8-attention", "", false, false,
        "also quantize attention's Q·Kᵀ (uint8 Q, int8 K; softmax and P·V stay FP32): costs a little accuracy and, on "

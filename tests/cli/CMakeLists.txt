@@ -174,7 +174,9 @@ set_tests_properties(cli_calibrate_int8 PROPERTIES FIXTURES_REQUIRED obstacle_ru
 # test time) must get all 9 linear layers into QLinear with held-out cosine
 # >= 0.999 vs FP32 (measured 0.99993); --keep-fp32 works on a Gemm; mixed
 # precision over linear layers reaches its target; the INT8 file runs without
-# a heap allocation per run (QLinear packs its weights at load).
+# a heap allocation per run (QLinear packs its weights at load); with
+# --int8-attention both attention ops get INT8 scores, the cosine stays >= 0.999
+# and the file still allocates nothing per run.
 add_test(NAME cli_calibrate_int8_linear COMMAND sh -c
   "cd ${OBST_DIR} && ${SYNET_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_tiny_transformer.py tiny_vit.onnx && \
    $<TARGET_FILE:synet> calibrate tiny_vit.onnx --images frames -o tiny_vit_int8.synet > vit.txt && cat vit.txt && \
@@ -187,7 +189,12 @@ add_test(NAME cli_calibrate_int8_linear COMMAND sh -c
    grep -q 'and 8 of 9 linear layers' keep.txt && grep -q 'FP32: /head/Gemm: kept in FP32 by request' keep.txt && \
    $<TARGET_FILE:synet> calibrate tiny_vit.onnx --images frames --target-cosine 0.99998 -o vit_mixed.synet > vmixed.txt && \
    cat vmixed.txt && grep -q 'sensitive (mixed precision)' vmixed.txt && \
-   awk '/INT8 vs FP32/ { for (i = 1; i <= NF; ++i) if ($i == \"cosine\") c = $(i + 1) } END { exit !(c >= 0.99998) }' vmixed.txt")
+   awk '/INT8 vs FP32/ { for (i = 1; i <= NF; ++i) if ($i == \"cosine\") c = $(i + 1) } END { exit !(c >= 0.99998) }' vmixed.txt && \
+   $<TARGET_FILE:synet> calibrate tiny_vit.onnx --images frames --int8-attention -o vit_attn.synet > vattn.txt && \
+   cat vattn.txt && grep -q 'and 2 of 2 attention ops with INT8 scores' vattn.txt && \
+   awk '/INT8 vs FP32/ { for (i = 1; i <= NF; ++i) if ($i == \"cosine\") c = $(i + 1) } END { exit !(c >= 0.999) }' vattn.txt && \
+   $<TARGET_FILE:synet> inspect vit_attn.synet > vattn_graph.txt && grep -Eq 'Attention +2 nodes' vattn_graph.txt && \
+   $<TARGET_FILE:synet_alloc_count_test> vit_attn.synet")
 set_tests_properties(cli_calibrate_int8_linear PROPERTIES FIXTURES_REQUIRED obstacle_run LABELS cli)
 
 # synet calibrate and run on a tiny CNN with a 7x7 stride-2 stem, a MaxPool, a
@@ -213,6 +220,15 @@ add_test(NAME cli_calibrate_qdq_onnx COMMAND ${SYNET_PYTHON} ${CMAKE_CURRENT_SOU
   $<TARGET_FILE:synet> ${BUNDLED}/synet_demo.onnx ${BUNDLED}/calib ${BUNDLED}/synet_demo_input.npy
   ${CMAKE_CURRENT_BINARY_DIR}/qdq_onnx ${PROJECT_SOURCE_DIR}/bench/ort)
 set_tests_properties(cli_calibrate_qdq_onnx PROPERTIES LABELS cli SKIP_RETURN_CODE 77)
+# The same on the tiny ViT of cli_calibrate_int8_linear (8 MatMul + bias Add, a Gemm head): its
+# 9 linear layers exported with our int8 weights, ORT must fuse all 9 (QGemm), agree within the
+# tighter tolerance qdq_onnx_test.py states, and miss it with one linear layer's scales 10% off.
+add_test(NAME cli_calibrate_qdq_onnx_linear COMMAND ${SYNET_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/qdq_onnx_test.py
+  $<TARGET_FILE:synet> ${CMAKE_CURRENT_BINARY_DIR}/qdq_onnx_linear/tiny_vit.onnx ${OBST_DIR}/frames
+  ${OBST_DIR}/frames/f0040.ppm ${CMAKE_CURRENT_BINARY_DIR}/qdq_onnx_linear ${PROJECT_SOURCE_DIR}/bench/ort
+  --make-model ${CMAKE_CURRENT_SOURCE_DIR}/make_tiny_transformer.py --tolerance 0.9998,2)
+set_tests_properties(cli_calibrate_qdq_onnx_linear PROPERTIES FIXTURES_REQUIRED obstacle_run LABELS cli
+  SKIP_RETURN_CODE 77)
 add_test(NAME cli_calibrate_qdq_needs_onnx COMMAND ${EXPECT_FAIL} "qdq-onnx needs the .onnx model"
   $<TARGET_FILE:synet> calibrate ${CMAKE_BINARY_DIR}/lort_tiny.synet --images ${BUNDLED}/calib -o ${CMAKE_BINARY_DIR}/q.synet
   --qdq-onnx ${CMAKE_BINARY_DIR}/q.onnx)
