@@ -22,7 +22,7 @@
 // FP32, since a uint8 P loses most of a ViT row's small probabilities. Q and
 // K stay float tensors: the op quantizes them itself, so the head-split glue
 // before it is untouched. Opt-in because on the x86 CPUs measured it costs
-// accuracy and saves no time (docs/calibration.md, "INT8 attention").
+// some accuracy for ~1 % of a ViT's time (docs/calibration.md, "INT8 attention").
 // Graph inputs and outputs keep their FP32 dtype, names and shapes, so a
 // quantized model is a drop-in replacement for the FP32 one.
 #pragma once

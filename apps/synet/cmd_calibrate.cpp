@@ -114,7 +114,7 @@ int cmd_calibrate(int argc, char** argv) {
        "MODEL must be .onnx, opset >= 13"},
       {"--int8-attention", "", false, false,
        "also quantize attention's Q·Kᵀ (uint8 Q, int8 K; softmax and P·V stay FP32): costs a little accuracy and, on "
-       "the x86 CPUs measured, saves no time (docs/calibration.md)"},
+       "the x86 CPUs measured, saves about 1 % of a ViT's run (docs/calibration.md)"},
       {"--threads", "-t", true, false, "inference threads (default 2)"},
       {"--input", "", true, true, "NAME:SHAPE for an .onnx model with symbolic input dims"},
   };
