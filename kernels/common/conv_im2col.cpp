@@ -8,6 +8,25 @@ namespace synet {
 
 namespace {
 
+// dst[t] = src[t * stride], t < n. Stride 2 (every strided layer we run) in a
+// loop of its own, with no aliasing, so the compiler vectorises it (two loads
+// and a shuffle per 4 floats); with a runtime stride it stayed one float at a
+// time, and the stem's and the stride-2 layers' packing was most of their time.
+void copy_stride2(const float* __restrict src, float* __restrict dst, int64_t n) {
+  for (int64_t t = 0; t < n; ++t) dst[t] = src[2 * t];
+}
+
+void copy_strided(const float* src, int64_t stride, int64_t n, float* dst) {
+  if (n <= 0) return;
+  if (stride == 1) {
+    std::memcpy(dst, src, static_cast<size_t>(n) * sizeof(float));
+  } else if (stride == 2) {
+    copy_stride2(src, dst, n);
+  } else {
+    for (int64_t t = 0; t < n; ++t) dst[t] = src[t * stride];
+  }
+}
+
 // Writes `len` outputs of one (c, kh, kw) row starting at output column ox0
 // of output row oy: d[t] = x[iy][ix0 + t*stride] or 0 outside the image.
 void gather_segment(const float* plane, int64_t in_h, int64_t in_w, int64_t iy, int64_t ix0, int64_t stride,
@@ -23,11 +42,7 @@ void gather_segment(const float* plane, int64_t in_h, int64_t in_w, int64_t iy, 
   int64_t t1 = len;
   if (ix0 + (len - 1) * stride >= in_w) t1 = std::max(t0, ix0 >= in_w ? 0 : (in_w - 1 - ix0) / stride + 1);
   for (int64_t t = 0; t < t0; ++t) d[t] = 0.f;
-  if (stride == 1) {
-    if (t1 > t0) std::memcpy(d + t0, row + ix0 + t0, static_cast<size_t>(t1 - t0) * sizeof(float));
-  } else {
-    for (int64_t t = t0; t < t1; ++t) d[t] = row[ix0 + t * stride];
-  }
+  copy_strided(row + ix0 + t0 * stride, stride, t1 - t0, d + t0);
   for (int64_t t = t1; t < len; ++t) d[t] = 0.f;
 }
 
@@ -124,11 +139,7 @@ void im2col_full_row(const ConvParams& p, const float* xc, int64_t kh, int64_t k
     }
     const float* src = xc + iy * p.in_w + ix0;
     for (int64_t t = 0; t < t0; ++t) d[t] = 0.f;
-    if (sw == 1) {
-      for (int64_t t = t0; t < t1; ++t) d[t] = src[t];
-    } else {
-      for (int64_t t = t0; t < t1; ++t) d[t] = src[t * sw];
-    }
+    copy_strided(src + t0 * sw, sw, t1 - t0, d + t0);
     for (int64_t t = t1; t < ow; ++t) d[t] = 0.f;
   }
 }
