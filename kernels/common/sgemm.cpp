@@ -262,7 +262,13 @@ SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n,
   // it the result do not depend on the thread count.
   const size_t c_bytes = static_cast<size_t>(std::max<int64_t>(m, 0)) * static_cast<size_t>(std::max<int64_t>(n, 0)) *
                          sizeof(float);
-  const size_t b_panel_budget = c_bytes > l2 ? l1 : l1 / 2;
+  // In between, a long reduction with a C that fits L2 (the ViT's fc2:
+  // K = 3072 over a 197 x 768 C) makes 24 half-L1 K blocks, each re-packing
+  // A and passing all of C through L2 again; three quarters of L1 measured
+  // 15-20 % faster there (all of L1, 256, evicts the A panel and is slower),
+  // and the same on the Winograd layers, whose K is long and C small.
+  const int64_t half_l1_kc = static_cast<int64_t>(l1 / 2 / (sizeof(float) * p.uk.nr));
+  const size_t b_panel_budget = c_bytes > l2 ? l1 : k > 8 * half_l1_kc ? l1 * 3 / 4 : l1 / 2;
   const int64_t kc_max =
       std::max<int64_t>(16, static_cast<int64_t>(b_panel_budget / (sizeof(float) * p.uk.nr)) / 8 * 8);
   // Even K blocks, so the last one is not a sliver.

@@ -206,9 +206,13 @@ TEST(SgemmPlan, KBlockFollowsTheCacheSizes) {
   const IsaLevel isa = IsaLevel::kScalar;
   const int nr = sgemm_ukernel(isa).nr;
   const int64_t half_l1 = static_cast<int64_t>(cpu.l1d_bytes / 2 / (sizeof(float) * nr)) / 8 * 8;
-  const SgemmPlan small_c = sgemm_plan(isa, &cpu, 64, 64, 4096, 2);
+  const SgemmPlan small_c = sgemm_plan(isa, &cpu, 64, 64, 8 * half_l1, 2);
   EXPECT_LE(small_c.kc * nr * static_cast<int64_t>(sizeof(float)), static_cast<int64_t>(cpu.l1d_bytes / 2));
   EXPECT_GE(small_c.kc, half_l1 * 3 / 4);
+  // A longer K over the same small C: B panels of three quarters of L1.
+  const SgemmPlan long_k = sgemm_plan(isa, &cpu, 64, 64, 8 * half_l1 + 8, 2);
+  EXPECT_LE(long_k.kc * nr * static_cast<int64_t>(sizeof(float)), static_cast<int64_t>(cpu.l1d_bytes * 3 / 4));
+  EXPECT_GT(long_k.kc, small_c.kc * 5 / 4);
   const SgemmPlan big_c = sgemm_plan(isa, &cpu, 2048, 1200, 4096, 2);
   EXPECT_LE(big_c.kc * nr * static_cast<int64_t>(sizeof(float)), static_cast<int64_t>(cpu.l1d_bytes));
   EXPECT_GT(big_c.kc, small_c.kc * 3 / 2);
