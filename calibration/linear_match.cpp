@@ -29,6 +29,8 @@ std::string linear_fp32_reason(const Graph& g, const Node& n) {
   if (x == nullptr || x->dtype != DType::kFloat32) return "input is not float32";
   if (!constant_float(w) || w->shape.rank != 2) return "second operand is not a constant 2-D weight";
   if (x->shape.rank < 2) return "input is 1-D";
+  if (n.op == OpType::kMatMul && input_at(n, 2) >= 0 && !per_feature(tensor(g, input_at(n, 2)), w->shape[1], 1))
+    return "bias is not a constant per-feature vector";
   if (n.op == OpType::kGemm) {
     if (n.attr_int("transA", 0) != 0) return "transA = 1";
     if (n.attr_float("alpha", 1.f) != 1.f) return "alpha != 1";
@@ -60,8 +62,8 @@ LinearMatch match_linear(const Graph& g, size_t node_index, const std::vector<in
   const bool trans_b = n.op == OpType::kGemm && n.attr_int("transB", 0) != 0;
   m.k = trans_b ? w.shape[1] : w.shape[0];
   m.features = trans_b ? w.shape[0] : w.shape[1];
-  if (n.op == OpType::kGemm) {
-    m.bias = input_at(n, 2);
+  if (n.op == OpType::kGemm || input_at(n, 2) >= 0) {
+    m.bias = input_at(n, 2);  // Gemm's C, or the bias the importer fused into the MatMul
     return m;
   }
   // MatMul + Add(bias): fuse when the Add is the only reader of the product

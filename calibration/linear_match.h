@@ -1,9 +1,11 @@
 // Which MatMul / Gemm nodes are INT8 linear layers (QLinear, ops/compute/
 // qlinear_op.cpp), and what they compute: Y[.., f] = X[.., :] · W[f, :] + b[f].
-//   - MatMul(X, B): B a constant 2-D [K, F] weight (X's leading axes are
-//     tokens). A following Add of a constant per-feature vector, when it is
-//     the MatMul output's only reader, is the bias and is fused (ONNX exports
-//     of Linear on 3-D activations are MatMul + Add).
+//   - MatMul(X, B[, bias]): B a constant 2-D [K, F] weight (X's leading axes
+//     are tokens). The bias is the MatMul's third input when the importer
+//     fused it (fuse_matmul_bias); otherwise a following Add of a constant
+//     per-feature vector, when it is the MatMul output's only reader, is the
+//     bias and is fused (ONNX exports of Linear on 3-D activations are
+//     MatMul + Add).
 //   - Gemm(X, B, C): transA = 0, alpha = beta = 1, B constant ([K, F], or
 //     [F, K] with transB = 1), C absent or a constant [F] / [1, F] bias.
 // Everything else stays FP32 with a reason (attention's Q·Kᵀ and P·V have an

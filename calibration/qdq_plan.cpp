@@ -75,7 +75,9 @@ Expected<QdqLinear> plan_linear(const Graph& fp32, const Node& q, const RangeOf&
   e.features = m.features;
   e.weights = linear_weights_fk(fp32, n, m);
   if (m.bias >= 0) e.bias = constant_floats(fp32, m.bias);
-  e.bias_add = m.fused_add >= 0;
+  // The ONNX file keeps MatMul + Add whether our graph fused the Add into
+  // the QLinear here or the importer already into the MatMul.
+  e.bias_add = n.op == OpType::kMatMul && m.bias >= 0;
   SYNET_ASSIGN_OR_RETURN(e.x, range(m.x, e.node));
   SYNET_ASSIGN_OR_RETURN(e.y, range(m.y, e.node));
   e.y_float = q.attr_string("output", "") == "float32";

@@ -28,6 +28,8 @@ Status fuse_gelu(Graph& g);
 Status fuse_hardswish(Graph& g);
 // MatMul(Q, Kt) [scaled] -> Softmax(-1) -> MatMul(., V) -> Attention.
 Status fuse_attention(Graph& g);
+// MatMul(X, constant W [K, N]) + Add(constant bias of N values) -> MatMul(X, W, bias).
+Status fuse_matmul_bias(Graph& g);
 // Conv [+ Add residual] [+ Relu | Clip | HardSwish] -> one Conv.
 Status fuse_conv_activation(Graph& g);
 // Nodes that reach no output, unused tensors and storage dropped; tensors renumbered.

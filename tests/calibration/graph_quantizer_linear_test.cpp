@@ -12,6 +12,7 @@
 
 #include "calib_test_util.h"
 #include "graph_quantizer.h"
+#include "linear_match.h"
 #include "quant_metrics.h"
 #include "synet/synet.h"
 
@@ -113,6 +114,31 @@ TEST(GraphQuantizerLinear, MatMulWithBiasAndGemmTransBBecomeQLinear) {
     max_ref = std::max(max_ref, double(std::fabs(ref[0][i])));
   }
   EXPECT_LT(max_err, 0.05 * max_ref);
+}
+
+// The importer's fused form, MatMul(X, W, b) (fuse_matmul_bias), quantizes
+// exactly as MatMul + Add does: the same QLinear, bias included.
+TEST(GraphQuantizerLinear, MatMulWithFusedBiasInputIsTheSameQLinear) {
+  std::mt19937 rng(5);
+  Net n = two_layers(rng);
+  Graph fused = n.g;
+  fused.nodes[0].inputs.push_back(fused.nodes[1].inputs[1]);  // b1 into the MatMul
+  fused.nodes[0].outputs[0] = n.hb;
+  fused.nodes.erase(fused.nodes.begin() + 1);
+  EXPECT_EQ(tensors_needing_ranges(fused), tensors_needing_ranges(n.g));
+  std::map<int32_t, QuantParams> ranges;
+  for (int32_t t : tensors_needing_ranges(n.g)) ranges[t] = uint8_params(Range{-1.f, 2.f});
+  auto q_add = quantize_graph(n.g, ranges, {});
+  auto q_fused = quantize_graph(fused, ranges, {});
+  ASSERT_TRUE(q_add.ok() && q_fused.ok());
+  ASSERT_EQ(q_fused->nodes.size(), q_add->nodes.size());
+  const auto x = random_vec(10 * 16, rng, -1.f, 1.f);
+  EXPECT_EQ(run(*q_fused, x, {"y"}), run(*q_add, x, {"y"}));
+  // A bias that is not one value per feature keeps the layer in FP32.
+  Graph bad = fused;
+  const std::vector<float> rows(10, 1.f);
+  bad.nodes[0].inputs[2] = bad.add_constant("rows", DType::kFloat32, Shape{10}, rows.data());
+  EXPECT_EQ(linear_fp32_reason(bad, bad.nodes[0]), "bias is not a constant per-feature vector");
 }
 
 TEST(GraphQuantizerLinear, ReasonsForWhatStaysFp32) {

@@ -129,6 +129,66 @@ TEST(FuseConv, ClipAndHardSwishAndNoFuseCases) {
   EXPECT_EQ(m.g.nodes[4].inputs.size(), 2u);
 }
 
+// MatMul(X, W) + Add(b) -> MatMul(X, W, b), the bias as [N] (a [1, N] one
+// is re-made as [N]), on either side of the Add; and the cases that must stay.
+TEST(FuseMatMulBias, BiasOnEitherSideIntoTheMatMul) {
+  GraphMaker m;
+  int32_t x = m.input("x", Shape{1, 3, 4});
+  int32_t w = m.cst("w", Shape{4, 2}, {1, 2, 3, 4, 5, 6, 7, 8});
+  int32_t p1 = m.node(OpType::kMatMul, "mm1", {x, w}, Shape{1, 3, 2});
+  int32_t y1 = m.node(OpType::kAdd, "add1", {p1, m.cst("b1", Shape{2}, {0.5f, -1.f})}, Shape{1, 3, 2});
+  int32_t w2 = m.cst("w2", Shape{2, 2}, {1, 0, 0, 1});
+  int32_t p2 = m.node(OpType::kMatMul, "mm2", {y1, w2}, Shape{1, 3, 2});
+  int32_t b2 = m.cst("b2", Shape{1, 2}, {3.f, 4.f});
+  int32_t y2 = m.node(OpType::kAdd, "add2", {b2, p2}, Shape{1, 3, 2});
+  m.output(y2);
+  ASSERT_TRUE(fuse_matmul_bias(m.g).ok());
+  ASSERT_EQ(m.ops(), (std::vector<OpType>{OpType::kMatMul, OpType::kMatMul}));
+  const Node& f1 = m.g.nodes[0];
+  ASSERT_EQ(f1.inputs.size(), 3u);
+  EXPECT_EQ(m.g.tensors[static_cast<size_t>(f1.inputs[2])].name, "b1");
+  EXPECT_EQ(f1.outputs[0], y1);
+  const Node& f2 = m.g.nodes[1];
+  ASSERT_EQ(f2.inputs.size(), 3u);
+  const TensorInfo& bias2 = m.g.tensors[static_cast<size_t>(f2.inputs[2])];
+  EXPECT_EQ(bias2.shape, (Shape{2}));
+  EXPECT_EQ(bias2.as<float>()[0], 3.f);
+  EXPECT_EQ(bias2.as<float>()[1], 4.f);
+  EXPECT_EQ(f2.outputs[0], y2);
+  EXPECT_TRUE(m.ordered());
+  ASSERT_TRUE(eliminate_dead_code(m.g).ok());
+  if (ops_available({OpType::kMatMul})) {
+    Status st = check_graph(m.g);
+    EXPECT_TRUE(st.ok()) << st.to_string();
+  }
+}
+
+TEST(FuseMatMulBias, LeavesWhatIsNotABiasAlone) {
+  GraphMaker m;
+  int32_t x = m.input("x", Shape{3, 4});
+  int32_t w = m.cst("w", Shape{4, 2}, {1, 2, 3, 4, 5, 6, 7, 8});
+  // Product also a graph output: it must stay materialised.
+  int32_t p1 = m.node(OpType::kMatMul, "mm1", {x, w}, Shape{3, 2});
+  int32_t y1 = m.node(OpType::kAdd, "add1", {p1, m.cst("b1", Shape{2}, {1, 1})}, Shape{3, 2});
+  // A per-row (not per-feature) constant.
+  int32_t p2 = m.node(OpType::kMatMul, "mm2", {x, w}, Shape{3, 2});
+  int32_t y2 = m.node(OpType::kAdd, "add2", {p2, m.cst("rows", Shape{3, 1}, {1, 2, 3})}, Shape{3, 2});
+  // An activation, not a constant.
+  int32_t p3 = m.node(OpType::kMatMul, "mm3", {x, w}, Shape{3, 2});
+  int32_t y3 = m.node(OpType::kAdd, "add3", {p3, y2}, Shape{3, 2});
+  // A weight that is not constant.
+  int32_t wx = m.input("wx", Shape{4, 2});
+  int32_t p4 = m.node(OpType::kMatMul, "mm4", {x, wx}, Shape{3, 2});
+  int32_t y4 = m.node(OpType::kAdd, "add4", {p4, m.cst("b4", Shape{2}, {1, 1})}, Shape{3, 2});
+  for (int32_t t : {p1, y1, y3, y4}) m.output(t);
+  ASSERT_TRUE(fuse_matmul_bias(m.g).ok());
+  EXPECT_EQ(m.g.nodes.size(), 8u);
+  for (const Node& n : m.g.nodes)
+    if (n.op == OpType::kMatMul) {
+      EXPECT_EQ(n.inputs.size(), 2u) << n.name;
+    }
+}
+
 // nn.LayerNorm(C) as PyTorch 1.13 exports it at opset 13.
 void add_layernorm_chain(GraphMaker& m, int32_t x, int64_t c, int32_t* out) {
   Shape s{1, 4, c};

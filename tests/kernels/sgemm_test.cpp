@@ -292,6 +292,31 @@ TEST_P(FastOpTest, MatMulConstantB) {
   compare(h, "matmul_f32__");
 }
 
+// The bias the importer folds in (fuse_matmul_bias) goes into the packed
+// GEMM's store: against the scalar MatMul + bias, and against the packed
+// MatMul without it plus the same bias added afterwards, bit for bit (the
+// fused form must round as the MatMul + Add it replaced).
+TEST_P(FastOpTest, MatMulConstantBWithBias) {
+  std::mt19937 rng(16);
+  const std::vector<float> a = randv(2 * 29 * 67, rng), b = randv(67 * 50, rng), bias = randv(50, rng);
+  OpHarness h;
+  h.node.op = OpType::kMatMul;
+  h.add(Shape{2, 29, 67}, a, false);
+  h.add(Shape{67, 50}, b, true);
+  h.add(Shape{50}, bias, true);
+  compare(h, "matmul_f32__");
+  OpHarness plain;
+  plain.node.op = OpType::kMatMul;
+  plain.add(Shape{2, 29, 67}, a, false);
+  plain.add(Shape{67, 50}, b, true);
+  std::string name;
+  std::vector<float> want = plain.run(GetParam(), 2, &name);
+  for (size_t i = 0; i < want.size(); ++i) want[i] += bias[i % 50];
+  const std::vector<float> got = h.run(GetParam(), 2, &name);
+  ASSERT_EQ(got.size(), want.size());
+  for (size_t i = 0; i < got.size(); ++i) ASSERT_EQ(got[i], want[i]) << "at " << i;
+}
+
 // A constant 2-D A shared by a batch of B (the PSP head's pooling matrices),
 // with tiny and tile-crossing M / N and a batch that does not split evenly.
 TEST_P(FastOpTest, MatMulConstantAOverABatch) {

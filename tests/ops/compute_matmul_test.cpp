@@ -97,6 +97,21 @@ TEST(ComputeMatMul, Errors) {
   testing::expect_error(s.infer(), {"mm", "rank"});
 }
 
+// The optional third input (a bias the importer folded in) on the reference
+// kernel, and the errors a bad one gets.
+TEST(ComputeMatMul, BiasInputAddsPerFeature) {
+  OpTest t(OpType::kMatMul, "mm");
+  t.input({2, 2}, {1, 2, 3, 4}).input({2, 3}, {1, 0, 2, 0, 1, 3}, true).input({3}, {0.5f, -1.f, 2.f}, true);
+  ASSERT_TRUE(t.run().ok());
+  testing::expect_near_all(t.out(), {1.5, 1, 10, 3.5, 3, 20});
+  OpTest bad(OpType::kMatMul, "mm");
+  bad.input({2, 2}, {1, 2, 3, 4}).input({2, 3}, {1, 0, 2, 0, 1, 3}, true).input({2}, {0.5f, -1.f}, true);
+  testing::expect_error(bad.infer(), {"mm", "bias", "[N] = [3]", "2"});
+  OpTest live(OpType::kMatMul, "mm");
+  live.input({2, 2}, {1, 2, 3, 4}).input({2, 3}, {1, 0, 2, 0, 1, 3}, true).input({3}, {0.5f, -1.f, 2.f});
+  testing::expect_error(live.infer(), {"mm", "bias", "not a constant"});
+}
+
 TEST(ComputeGemm, TransposeFlagsAndBroadcastC) {
   const int64_t M = 3, N = 4, K = 5;
   const auto a = testing::random_floats(M * K, 1), b = testing::random_floats(K * N, 2);

@@ -1,4 +1,7 @@
 // MatMul (numpy semantics: 1-D operands, broadcast batch dims) and Gemm.
+// MatMul takes an optional third input, a constant bias of N floats added to
+// every output row (the importer's fuse_matmul_bias folds MatMul + Add into
+// it); it is added after the product, as the separate Add did.
 #include <algorithm>
 #include <string>
 #include <utility>
@@ -16,14 +19,17 @@ namespace synet::compute {
 
 namespace {
 
+bool constant_data(const TensorInfo* t) { return t != nullptr && t->is_constant() && t->data != nullptr; }
+
 struct MatMulPlan {
   Shape out;
   MatMulParams p;
   std::vector<int64_t> a_offsets, b_offsets;
+  const float* bias = nullptr;  // [N] or nullptr
 };
 
 Expected<MatMulPlan> plan_matmul(const NodeView& v) {
-  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 2, 1, 1));
+  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 3, 1, 1));
   SYNET_RETURN_IF_ERROR(check_attrs(v, {}));
   SYNET_RETURN_IF_ERROR(require_float(v, 0, "A"));
   SYNET_RETURN_IF_ERROR(require_float(v, 1, "B"));
@@ -64,6 +70,14 @@ Expected<MatMulPlan> plan_matmul(const NodeView& v) {
   plan.p.n = n;
   plan.p.k = k;
   plan.p.batch = batch.numel();
+  if (const TensorInfo* bias = v.input(2)) {
+    if (bias->dtype != DType::kFloat32 || !constant_data(bias) || bias->shape.rank != 1 || bias->shape[0] != n ||
+        bs.rank == 1)
+      return InvalidModel(cat(v.where(), "the bias (input 3) must be a constant float32 [N] = [", n,
+                              "] with a matrix B, got ", dtype_name(bias->dtype), " ", bias->shape.to_string(),
+                              constant_data(bias) ? "" : " (not a constant)"));
+    plan.bias = bias->as<float>();
+  }
 
   // Per-batch matrix offsets; only needed when an operand is broadcast.
   bool a_plain = ra == rbatch, b_plain = rb == rbatch;
@@ -104,8 +118,13 @@ class MatMulKernel final : public Kernel {
   }
   const char* name() const override { return "matmul_f32_ref"; }
   Status run(const KernelArgs& a) override {
-    matmul_f32_ref(plan_.p, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), a.outputs[0].as<float>(),
-                   a.pool);
+    float* y = a.outputs[0].as<float>();
+    matmul_f32_ref(plan_.p, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), y, a.pool);
+    if (plan_.bias != nullptr) {
+      const int64_t rows = plan_.p.batch * plan_.p.m, n = plan_.p.n;
+      for (int64_t r = 0; r < rows; ++r)
+        for (int64_t j = 0; j < n; ++j) y[r * n + j] += plan_.bias[j];
+    }
     return {};
   }
 
@@ -321,7 +340,6 @@ class FoldedConstantAMatMulKernel final : public Kernel {
   std::string name_;
 };
 
-bool constant_data(const TensorInfo* t) { return t != nullptr && t->is_constant() && t->data != nullptr; }
 
 }  // namespace
 
@@ -340,8 +358,11 @@ Expected<std::unique_ptr<Kernel>> matmul_create(const NodeView& v, const KernelC
     const SgemmPlan gp = sgemm_plan(config.isa, config.cpu, m, n, k, config.num_threads);
     AlignedFloats packed(gp.packed_b_floats());
     sgemm_pack_b(gp, b->as<float>(), n, false, 1.f, packed.data());
-    return make_kernel<PackedBGemmKernel>("matmul_f32", gp, std::move(packed), false, k);
+    auto kernel = std::make_unique<PackedBGemmKernel>("matmul_f32", gp, std::move(packed), false, k);
+    if (plan.bias != nullptr) kernel->col_bias.assign(plan.bias, plan.bias + n);
+    return std::unique_ptr<Kernel>(std::move(kernel));
   }
+  if (plan.bias != nullptr) return make_kernel<MatMulKernel>(std::move(plan));  // the paths below have no epilogue
   const TensorInfo* a = v.input(0);
   if (config.isa != IsaLevel::kScalar && a->shape.rank == 2 && constant_data(a) && plan.p.batch > 1 &&
       plan.p.n < sgemm_ukernel(config.isa).nr) {
