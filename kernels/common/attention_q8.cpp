@@ -23,8 +23,8 @@ size_t up64(size_t n) { return (n + 63) / 64 * 64; }
 
 int64_t AttentionQ8Plan::items() const { return p.batch * ceil_div(p.s_q, block_rows); }
 
-AttentionQ8Plan attention_q8_plan(IsaLevel isa, const CpuFeatures *cpu, const AttentionParams &p,
-                                  const AttentionQ8Quant &quant, int num_threads, bool allow_dot) {
+AttentionQ8Plan attention_q8_plan(IsaLevel isa, const CpuFeatures* cpu, const AttentionParams& p,
+                                  const AttentionQ8Quant& quant, int num_threads, bool allow_dot) {
   AttentionQ8Plan plan;
   plan.uk = attention_ukernel(isa);
   plan.vec = vec_ops(isa) != nullptr ? vec_ops(isa) : &vec_ops_portable();
@@ -57,22 +57,22 @@ AttentionQ8Plan attention_q8_plan(IsaLevel isa, const CpuFeatures *cpu, const At
   return plan;
 }
 
-void attention_q8_run(const AttentionQ8Plan &plan, const float *q, const float *k, const float *v, float *y,
-                      void *scratch, ThreadPool *pool) {
+void attention_q8_run(const AttentionQ8Plan& plan, const float* q, const float* k, const float* v, float* y,
+                      void* scratch, ThreadPool* pool) {
   const int64_t n = plan.items();
   if (n <= 0) return;
-  const AttentionParams &p = plan.p;
-  const AttentionQ8Quant &qq = plan.quant;
+  const AttentionParams& p = plan.p;
+  const AttentionQ8Quant& qq = plan.quant;
   const int64_t blocks = ceil_div(p.s_q, plan.block_rows);
   const int pool_threads = pool != nullptr ? pool->num_threads() : 1;
   const int64_t t_count = std::max<int64_t>(1, std::min<int64_t>({plan.threads, pool_threads, n}));
   parallel_for(pool, t_count, [&](int64_t begin, int64_t end) {
     for (int64_t t = begin; t < end; ++t) {
-      std::byte *slot = static_cast<std::byte *>(scratch) + static_cast<size_t>(t) * plan.slot;
-      auto *k8 = reinterpret_cast<int8_t *>(slot + plan.k8);
-      auto *q8 = reinterpret_cast<uint8_t *>(slot + plan.q8);
-      auto *s = reinterpret_cast<float *>(slot + plan.s);
-      auto *o = reinterpret_cast<float *>(slot + plan.o);
+      std::byte* slot = static_cast<std::byte*>(scratch) + static_cast<size_t>(t) * plan.slot;
+      auto* k8 = reinterpret_cast<int8_t*>(slot + plan.k8);
+      auto* q8 = reinterpret_cast<uint8_t*>(slot + plan.q8);
+      auto* s = reinterpret_cast<float*>(slot + plan.s);
+      auto* o = reinterpret_cast<float*>(slot + plan.o);
       QgemmEpilogue ep;
       ep.out = QOutType::kF32;
       ep.c = s;

@@ -29,7 +29,7 @@ class ThreadPool;
 
 struct AttentionQ8Plan {
   AttentionUkernel uk;          // the FP32 set: finish_rows
-  const VecOps *vec = nullptr;  // the quantize loops
+  const VecOps* vec = nullptr;  // the quantize loops
   AttentionParams p;
   AttentionQ8Quant quant;
   int64_t block_rows = 0;
@@ -47,13 +47,13 @@ struct AttentionQ8Plan {
 
 // kScalar gets the portable (1-lane) builds; the runtime's scalar set runs
 // attention_q8_ref instead.
-AttentionQ8Plan attention_q8_plan(IsaLevel isa, const CpuFeatures *cpu, const AttentionParams &p,
-                                  const AttentionQ8Quant &quant, int num_threads, bool allow_dot = true);
+AttentionQ8Plan attention_q8_plan(IsaLevel isa, const CpuFeatures* cpu, const AttentionParams& p,
+                                  const AttentionQ8Quant& quant, int num_threads, bool allow_dot = true);
 
 // Never allocates; scratch holds plan.scratch_bytes() (64-byte aligned).
 // Threads take contiguous item ranges, and every item is computed the same
 // way whichever thread takes it: results do not depend on the thread count.
-void attention_q8_run(const AttentionQ8Plan &plan, const float *q, const float *k, const float *v, float *y,
-                      void *scratch, ThreadPool *pool);
+void attention_q8_run(const AttentionQ8Plan& plan, const float* q, const float* k, const float* v, float* y,
+                      void* scratch, ThreadPool* pool);
 
 }  // namespace synet

@@ -43,7 +43,7 @@ struct Problem {
 // Q in [q_lo, q_hi], K and V in [-1, 1]; the quantization covers the values
 // (Q asymmetric with its zero point, K symmetric), as calibration would.
 Problem make_problem(int64_t batch, int64_t s_q, int64_t s_k, int64_t d, int64_t d_v, bool kt, float q_lo, float q_hi,
-                     std::mt19937 &rng) {
+                     std::mt19937& rng) {
   Problem pr;
   pr.p.batch = batch;
   pr.p.s_q = s_q;
@@ -64,21 +64,21 @@ Problem make_problem(int64_t batch, int64_t s_q, int64_t s_k, int64_t d, int64_t
 
 struct AlignedBytes64 {
   explicit AlignedBytes64(size_t n) : buf(n + 64) {}
-  void *get() {
+  void* get() {
     auto a = reinterpret_cast<uintptr_t>(buf.data());
-    return reinterpret_cast<void *>((a + 63) & ~uintptr_t{63});
+    return reinterpret_cast<void*>((a + 63) & ~uintptr_t{63});
   }
   std::vector<unsigned char> buf;
 };
 
-std::vector<float> run_ref(const Problem &pr) {
+std::vector<float> run_ref(const Problem& pr) {
   std::vector<float> y(static_cast<size_t>(pr.p.batch * pr.p.s_q * pr.p.d_v), std::nanf(""));
   AlignedBytes64 scratch(attention_q8_ref_scratch_bytes(pr.p, 1));
   attention_q8_ref(pr.p, pr.qq, pr.q.data(), pr.k.data(), pr.v.data(), y.data(), scratch.get(), 1, nullptr);
   return y;
 }
 
-std::vector<float> run_q8(const QVariant &var, const Problem &pr, int threads, ThreadPool *pool) {
+std::vector<float> run_q8(const QVariant& var, const Problem& pr, int threads, ThreadPool* pool) {
   const AttentionQ8Plan plan = attention_q8_plan(var.isa, &cpu_features(), pr.p, pr.qq, threads, var.allow_dot);
   AlignedBytes64 scratch(plan.scratch_bytes());
   std::vector<float> y(static_cast<size_t>(pr.p.batch * pr.p.s_q * pr.p.d_v), std::nanf(""));
@@ -86,7 +86,7 @@ std::vector<float> run_q8(const QVariant &var, const Problem &pr, int threads, T
   return y;
 }
 
-void expect_close(const std::vector<float> &got, const std::vector<float> &want, const std::string &what) {
+void expect_close(const std::vector<float>& got, const std::vector<float>& want, const std::string& what) {
   ASSERT_EQ(got.size(), want.size()) << what;
   for (size_t i = 0; i < got.size(); ++i)
     ASSERT_LE(std::fabs(got[i] - want[i]), 1e-5f * (1.f + std::fabs(want[i])))
@@ -94,7 +94,7 @@ void expect_close(const std::vector<float> &got, const std::vector<float> &want,
 }
 
 TEST(AttentionQ8, RandomShapesBothLayoutsMatchTheReference) {
-  for (const QVariant &var : qkernel_variants()) {
+  for (const QVariant& var : qkernel_variants()) {
     SCOPED_TRACE(var.name + " (" + ::testing::PrintToString(var.isa) + ")");
     std::mt19937 rng(71);
     std::uniform_int_distribution<int64_t> sq(1, 110), sk(1, 150), dd(1, 70), dv(1, 70);
@@ -114,7 +114,7 @@ TEST(AttentionQ8, RandomShapesBothLayoutsMatchTheReference) {
 }
 
 TEST(AttentionQ8, BitIdenticalAcrossThreadCounts) {
-  for (const QVariant &var : qkernel_variants()) {
+  for (const QVariant& var : qkernel_variants()) {
     SCOPED_TRACE(var.name + " (" + ::testing::PrintToString(var.isa) + ")");
     std::mt19937 rng(5);
     ThreadPool pool(3);
@@ -137,16 +137,16 @@ TEST(AttentionQ8, BitIdenticalAcrossThreadCounts) {
 TEST(AttentionQ8, MeansFp32AttentionOverTheDequantizedOperands) {
   std::mt19937 rng(9);
   Problem pr = make_problem(12, 197, 197, 64, 64, false, -2.f, 3.f, rng);
-  for (float &x : pr.k) x *= 2.5f;
+  for (float& x : pr.k) x *= 2.5f;
   pr.qq.k_scale = 2.5f / 127.f;
   pr.p.scale = 0.25f;  // scores over about ±10
-  auto fp32_attention = [&](const std::vector<float> &q, const std::vector<float> &k) {
+  auto fp32_attention = [&](const std::vector<float>& q, const std::vector<float>& k) {
     std::vector<float> y(static_cast<size_t>(pr.p.batch * pr.p.s_q * pr.p.d_v));
     std::vector<float> s(attention_ref_scratch_floats(pr.p, 1));
     attention_f32_ref(pr.p, q.data(), k.data(), pr.v.data(), y.data(), s.data(), 1, nullptr);
     return y;
   };
-  auto dequantized = [&](const AttentionQ8Quant &qq) {
+  auto dequantized = [&](const AttentionQ8Quant& qq) {
     std::vector<float> q(pr.q.size()), k(pr.k.size());
     for (size_t i = 0; i < q.size(); ++i)
       q[i] = (quantize_level(pr.q[i], qq.q_scale, qq.q_zero_point, 0.f, 255.f) - static_cast<float>(qq.q_zero_point)) *
@@ -162,7 +162,7 @@ TEST(AttentionQ8, MeansFp32AttentionOverTheDequantizedOperands) {
   float worst_off = 0.f;
   for (size_t i = 0; i < want.size(); ++i) worst_off = std::max(worst_off, std::fabs(want_off[i] - want[i]));
   EXPECT_GT(worst_off, 1e-2f);  // the other side of the check: a wrong K scale is visible
-  for (const QVariant &var : qkernel_variants()) {
+  for (const QVariant& var : qkernel_variants()) {
     SCOPED_TRACE(var.name + " (" + ::testing::PrintToString(var.isa) + ")");
     const std::vector<float> got = run_q8(var, pr, 1, nullptr);
     for (size_t i = 0; i < got.size(); ++i)
@@ -172,7 +172,7 @@ TEST(AttentionQ8, MeansFp32AttentionOverTheDequantizedOperands) {
 }
 
 TEST(AttentionQ8, ScratchIsPerBlockNotPerScoreMatrix) {
-  for (const QVariant &var : qkernel_variants()) {
+  for (const QVariant& var : qkernel_variants()) {
     SCOPED_TRACE(var.name + " (" + ::testing::PrintToString(var.isa) + ")");
     AttentionParams p;
     p.batch = 12;
