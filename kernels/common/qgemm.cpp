@@ -10,6 +10,7 @@
 #include <arm_neon.h>
 #endif
 
+#include "common/tile_split.h"
 #include "thread_pool.h"
 
 namespace synet {
@@ -314,7 +315,9 @@ void qgemm_run(const QgemmPlan& plan, const QgemmWeights& w, const QgemmB& b, co
     for (int64_t t = begin; t < end; ++t) {
       std::byte* s = slots + static_cast<size_t>(t) * slot;
       if (split_n) {
-        compute_range(plan, w, b, ep, s, acc, 0, m_panels, n_panels * t / t_count, n_panels * (t + 1) / t_count);
+        for_each_share_rect(m_panels, n_panels, t, t_count, [&](int64_t p0, int64_t p1, int64_t q0, int64_t q1) {
+          compute_range(plan, w, b, ep, s, acc, p0, p1, q0, q1);
+        });
       } else {
         compute_range(plan, w, b, ep, s, acc, m_panels * t / t_count, m_panels * (t + 1) / t_count, 0, n_panels);
       }

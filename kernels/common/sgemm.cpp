@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include "common/tile_split.h"
 #include "thread_pool.h"
 
 namespace synet {
@@ -329,7 +330,9 @@ void sgemm_run(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand&
     for (int64_t t = begin; t < end; ++t) {
       float* s = base != nullptr ? base + static_cast<size_t>(t) * slot : nullptr;
       if (split_n) {
-        compute_range(plan, a, b, c, ldc, ep, s, 0, m_panels, n_panels * t / t_count, n_panels * (t + 1) / t_count);
+        for_each_share_rect(m_panels, n_panels, t, t_count, [&](int64_t p0, int64_t p1, int64_t q0, int64_t q1) {
+          compute_range(plan, a, b, c, ldc, ep, s, p0, p1, q0, q1);
+        });
       } else {
         compute_range(plan, a, b, c, ldc, ep, s, m_panels * t / t_count, m_panels * (t + 1) / t_count, 0, n_panels);
       }
