@@ -16,8 +16,8 @@
 // mc so an mc x kc weight block fits in half of L2. When K needs several kc
 // blocks the int32 sums live in a tile-major accumulator in the scratch
 // between blocks; otherwise each tile goes from registers through a per-thread
-// tile straight into the epilogue. Threads split N panels (or M panels when N
-// is narrow) in static chunks; everything is integer until the epilogue,
+// tile straight into the epilogue. Threads split N (even shares of C tiles,
+// common/tile_split.h) or M panels when N is narrow; everything is integer until the epilogue,
 // which is per element, so results are identical for any thread count and
 // equal the scalar reference bit for bit.
 //

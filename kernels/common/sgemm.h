@@ -13,8 +13,8 @@
 //
 // Blocking (from the CPU's real cache sizes): kc so that one kc x NR B panel
 // stays in half of L1 while the MR x kc A panels stream past it; mc so that
-// an mc x kc A block fits in half of L2. Threads split N panels (or M panels
-// when N is narrow) in static chunks; every C element is summed over K in the
+// an mc x kc A block fits in half of L2. Threads split N (even shares of C
+// tiles, common/tile_split.h) or M panels when N is narrow; every C element is summed over K in the
 // same order whatever the split, so results are bit-identical for any thread
 // count.
 #pragma once
