@@ -41,10 +41,16 @@ const FrameworkResult* find(const std::vector<FrameworkResult>& r, const std::st
 
 bool run_compare(Session& session, const Model& model, const CompareOptions& options,
                  std::vector<FrameworkResult>* results, std::string* error) {
-  results->assign(3, {});
+  results->assign(options.baseline != nullptr ? 4 : 3, {});
   FrameworkResult& syn = (*results)[0];
   FrameworkResult& ocv = (*results)[1];
   FrameworkResult& ort = (*results)[2];
+  FrameworkResult* base = options.baseline != nullptr ? &(*results)[3] : nullptr;
+  if (base != nullptr) {
+    base->name = "synet baseline";
+    base->version = options.baseline_label;
+    base->ok = true;
+  }
   syn.name = "synet";
   syn.ok = true;
   ocv.name = "OpenCV DNN";
@@ -91,18 +97,30 @@ bool run_compare(Session& session, const Model& model, const CompareOptions& opt
   auto settle = [&] {
     if (options.settle_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(options.settle_ms));
   };
-  for (long long done = 0; done < options.runs;) {
-    const int k = static_cast<int>(std::min<long long>(options.block, options.runs - done));
-    settle();
+  // k timed runs of a synet session; false (and *error) when one fails.
+  auto synet_block = [&](Session& s, int k, std::vector<double>* ms) {
     for (int i = 0; i < k; ++i) {
       double t0 = now_ms();
-      Status st = session.run();
+      Status st = s.run();
       double t1 = now_ms();
       if (!st.ok()) {
         *error = st.to_string();
         return false;
       }
-      syn.ms.push_back(t1 - t0);
+      ms->push_back(t1 - t0);
+    }
+    return true;
+  };
+  for (long long done = 0; done < options.runs;) {
+    const int k = static_cast<int>(std::min<long long>(options.block, options.runs - done));
+    settle();
+    if (!synet_block(session, k, &syn.ms)) return false;
+    if (base != nullptr) {
+      settle();
+      if (!synet_block(*options.baseline, k, &base->ms)) {
+        *error = "the baseline model: " + *error;
+        return false;
+      }
     }
     if (ocv.ok) settle();
     for (int i = 0; i < k && ocv.ok; ++i) {
@@ -145,8 +163,9 @@ void print_compare(const std::vector<FrameworkResult>& results, std::FILE* f) {
   }
   const FrameworkResult* ort = find(results, "ONNX Runtime");
   const FrameworkResult* ocv = find(results, "OpenCV DNN");
+  const FrameworkResult* base = find(results, "synet baseline");
   if (syn != nullptr) {
-    for (const auto* other : {ort, ocv}) {
+    for (const auto* other : {ort, ocv, base}) {
       if (other == nullptr) continue;
       std::fprintf(f, "  synet / %-12s p50 %.2f  p90 %.2f  p99 %.2f\n", other->name.c_str(),
                    syn->stats.p50_ms / other->stats.p50_ms, syn->stats.p90_ms / other->stats.p90_ms,
@@ -171,12 +190,14 @@ std::string compare_json(const std::vector<FrameworkResult>& results) {
   s += "],\"ratios\":{";
   const FrameworkResult* syn = find(results, "synet");
   bool first = true;
-  for (const char* other_name : {"ONNX Runtime", "OpenCV DNN"}) {
+  const std::pair<const char*, const char*> others[] = {
+      {"ONNX Runtime", "ort"}, {"OpenCV DNN", "opencv"}, {"synet baseline", "baseline"}};
+  for (const auto& [other_name, key] : others) {
     const FrameworkResult* other = find(results, other_name);
     if (syn == nullptr || other == nullptr) continue;
     s += first ? "" : ",";
     first = false;
-    s += json_string(std::string("synet/") + (other == find(results, "ONNX Runtime") ? "ort" : "opencv")) +
+    s += json_string(std::string("synet/") + key) +
          ":{\"p50\":" + json_number(syn->stats.p50_ms / other->stats.p50_ms) +
          ",\"p90\":" + json_number(syn->stats.p90_ms / other->stats.p90_ms) +
          ",\"p99\":" + json_number(syn->stats.p99_ms / other->stats.p99_ms) + "}";

@@ -3,6 +3,8 @@
 // (k synet runs, k OpenCV runs, k ORT runs, repeat) so that drift in machine
 // load hits all three alike, with a short idle gap before each block so that
 // one engine's spinning workers do not slow the next one's first runs.
+// `--baseline MODEL` adds a second SyNeT-RT session to the rotation (an INT8
+// file against its FP32 one), so both ratios come from the same run.
 #pragma once
 
 #include <cstdio>
@@ -27,10 +29,15 @@ struct CompareOptions {
   int settle_ms = 20;
   std::string node = "node";
   std::string ort_script;  // "" = find_ort_script()
+  // A second synet session (same input names and shapes, inputs already
+  // filled), timed in its own block after synet's; reported as
+  // "synet baseline" with `baseline_label` as its version column.
+  Session* baseline = nullptr;
+  std::string baseline_label;
 };
 
 struct FrameworkResult {
-  std::string name;     // "synet", "OpenCV DNN", "ONNX Runtime"
+  std::string name;     // "synet", "OpenCV DNN", "ONNX Runtime", "synet baseline"
   std::string version;
   bool ok = false;
   std::string error;    // why it is missing or stopped
@@ -38,15 +45,16 @@ struct FrameworkResult {
   LatencyStats stats;
 };
 
-// Results in the order synet, OpenCV DNN, ONNX Runtime. synet has already had
+// Results in the order synet, OpenCV DNN, ONNX Runtime[, synet baseline]. synet
+// (and the baseline) has already had
 // its warm-up; the others get `warmup` runs before timing starts. A framework
 // that fails to load or run is reported in its result and the rest go on;
 // false (and *error) only when synet itself fails.
 bool run_compare(Session& session, const Model& model, const CompareOptions& options,
                  std::vector<FrameworkResult>* results, std::string* error);
 
-// p50/p90/p99 per framework and the ratios synet/ORT and synet/OpenCV
-// (below 1: synet is faster).
+// p50/p90/p99 per framework and the ratios synet/ORT, synet/OpenCV and
+// synet/baseline (below 1: synet is faster).
 void print_compare(const std::vector<FrameworkResult>& results, std::FILE* f);
 std::string compare_json(const std::vector<FrameworkResult>& results);
 

@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -66,6 +69,52 @@ bool profiled_runs(Session& session, long long runs, std::vector<std::vector<int
   return true;
 }
 
+// The --baseline session: the same options, inputs copied from the main
+// session (names, dtypes and shapes must match, or the two would not time
+// the same work), warmed up as the main one was.
+bool open_baseline(const std::string& path, const std::vector<std::string>& shapes, const SessionOptions& opt,
+                   const Session& main, const Model& main_model, long long warmup, std::shared_ptr<const Model>* model,
+                   std::unique_ptr<Session>* session, std::string* error) {
+  auto m = load_model_any(path, shapes);
+  if (!m.ok()) {
+    *error = m.status().to_string();
+    return false;
+  }
+  auto s = Session::create(*m, opt);
+  if (!s.ok()) {
+    *error = s.status().to_string();
+    return false;
+  }
+  if ((*m)->inputs().size() != main_model.inputs().size()) {
+    *error = "it has " + std::to_string((*m)->inputs().size()) + " inputs, MODEL has " +
+             std::to_string(main_model.inputs().size());
+    return false;
+  }
+  for (const auto& in : main_model.inputs()) {
+    auto src = main.input(in.name);
+    auto dst = (*s)->input(in.name);
+    if (!src.ok() || !dst.ok()) {
+      *error = "it has no input '" + in.name + "'";
+      return false;
+    }
+    if (dst->dtype != src->dtype || !(dst->shape == src->shape)) {
+      *error = "its input '" + in.name + "' is " + dtype_name(dst->dtype) + " " + dst->shape.to_string() +
+               ", MODEL's is " + dtype_name(src->dtype) + " " + src->shape.to_string();
+      return false;
+    }
+    std::memcpy(dst->ptr, src->ptr, src->nbytes());
+  }
+  for (long long i = 0; i < warmup; ++i) {
+    if (Status st = (*s)->run(); !st.ok()) {
+      *error = st.to_string();
+      return false;
+    }
+  }
+  *model = *m;
+  *session = std::move(*s);
+  return true;
+}
+
 }  // namespace
 
 int cmd_bench(int argc, char** argv) {
@@ -83,6 +132,9 @@ int cmd_bench(int argc, char** argv) {
       {"--trace", "", true, false, "FILE.json: Chrome trace (chrome://tracing, Perfetto) of a profiled run"},
       {"--compare", "", false, false, "also time OpenCV DNN and ONNX Runtime on the same ONNX model"},
       {"--onnx", "", true, false, "the ONNX model for --compare when MODEL is a .synet file"},
+      {"--baseline", "", true, false,
+       "with --compare: a second model (.synet|.onnx, same inputs) timed in the same rotation, e.g. the FP32 "
+       "file next to an INT8 one; prints synet / baseline"},
       {"--block", "", true, false, "runs per framework per round with --compare (default 5)"},
       {"--settle", "", true, false, "idle ms before each framework's block with --compare (default 20; 0: none)"},
       {"--node", "", true, false, "node executable for the ONNX Runtime script (default: node on PATH)"},
@@ -131,6 +183,11 @@ int cmd_bench(int argc, char** argv) {
     onnx_path = model_path;
   }
 
+  if (args.has("--baseline") && !compare) {
+    std::fprintf(stderr, "synet bench: --baseline is timed inside the --compare rotation; add --compare\n");
+    return 2;
+  }
+
   auto model = load_model_any(model_path, args.all("--shape"));
   if (!model.ok()) {
     std::fprintf(stderr, "synet bench: %s\n", model.status().to_string().c_str());
@@ -155,8 +212,18 @@ int cmd_bench(int argc, char** argv) {
       return 1;
     }
   }
-  // Before --compare loads OpenCV and its model into this process.
+  // Before the baseline and --compare load other models into this process.
   const long long rss_kb = peak_rss_kb();
+
+  std::shared_ptr<const Model> baseline_model;
+  std::unique_ptr<Session> baseline;
+  if (args.has("--baseline")) {
+    if (!open_baseline(args.get("--baseline"), args.all("--shape"), opt, session, **model, warmup, &baseline_model,
+                       &baseline, &err)) {
+      std::fprintf(stderr, "synet bench: --baseline %s: %s\n", args.get("--baseline").c_str(), err.c_str());
+      return 1;
+    }
+  }
 
   std::vector<double> ms;
   std::vector<FrameworkResult> cmp;
@@ -170,6 +237,8 @@ int cmd_bench(int argc, char** argv) {
     co.settle_ms = static_cast<int>(settle_ms);
     co.node = args.get("--node", "node");
     co.ort_script = args.get("--ort-script");
+    co.baseline = baseline.get();
+    co.baseline_label = std::filesystem::path(args.get("--baseline")).filename().string();
     if (!run_compare(session, **model, co, &cmp, &err)) {
       std::fprintf(stderr, "synet bench: %s\n", err.c_str());
       return 1;

@@ -73,4 +73,20 @@ echo "$out" | grep -q -- "--settle" || fail "a bad --settle should be named in t
 # A .synet model needs the ONNX file to compare against.
 out=$("$synet" bench "$work/missing.synet" --compare 2>&1) && fail "--compare on .synet without --onnx succeeded"
 echo "$out" | grep -q "needs --onnx" || fail "unclear error: $out"
+# --baseline: a second model in the same rotation, with its own row and
+# ratio (here the same model converted, so the inputs match).
+"$synet" convert "$model" -o "$work/baseline.synet" > /dev/null || fail "convert for --baseline"
+"$synet" bench "$model" --runs 2 --warmup 0 --compare --block 1 --node /nonexistent/node \
+  --baseline "$work/baseline.synet" --json > "$work/baseline.json" || fail "--compare --baseline exited $?"
+grep -q '"name":"synet baseline","version":"baseline.synet","ok":true' "$work/baseline.json" \
+  || fail "--baseline lost its row"
+grep -q '"synet/baseline":{"p50":' "$work/baseline.json" || fail "--baseline lost its ratio"
+"$synet" bench "$model" --runs 2 --warmup 0 --compare --block 1 --node /nonexistent/node \
+  --baseline "$work/baseline.synet" > "$work/baseline.txt" || fail "--compare --baseline (text) exited $?"
+grep -q "synet / synet baseline p50" "$work/baseline.txt" || fail "--baseline lost its ratio line"
+out=$("$synet" bench "$model" --runs 2 --baseline "$work/baseline.synet" 2>&1) && fail "--baseline without --compare ran"
+echo "$out" | grep -q "add --compare" || fail "unclear error: $out"
+out=$("$synet" bench "$model" --runs 2 --compare --node /nonexistent/node --baseline "$work/none.synet" 2>&1) \
+  && fail "a missing --baseline file ran"
+echo "$out" | grep -q "baseline.*none.synet" || fail "unclear error: $out"
 echo "bench CLI OK"
