@@ -41,6 +41,18 @@ void erase_nodes(Graph& g, const std::vector<uint8_t>& remove);
 // `fused` is produced before it.
 void replace_matched(Graph& g, const std::vector<int32_t>& matched, int32_t at, Node fused,
                      std::vector<uint8_t>& remove);
+// The driver the fusion passes share: fuse_at(g, i, remove) for every node i
+// of type `root` that an earlier match has not absorbed, then the absorbed
+// nodes erased (replace_matched keeps the node count until then).
+template <class FuseAt>
+void fuse_from_each(Graph& g, OpType root, FuseAt&& fuse_at) {
+  std::vector<uint8_t> remove(g.nodes.size(), 0);
+  for (size_t i = 0; i < g.nodes.size(); ++i) {
+    if (remove[i] || g.nodes[i].op != root) continue;
+    fuse_at(g, i, remove);
+  }
+  erase_nodes(g, remove);
+}
 // `base` if no tensor is named so, else base_1, base_2, ...
 std::string unique_tensor_name(const Graph& g, const std::string& base);
 

@@ -91,12 +91,7 @@ bool fuse_at(Graph& g, size_t ci, std::vector<uint8_t>& remove) {
 }  // namespace
 
 Status fuse_conv_activation(Graph& g) {
-  std::vector<uint8_t> remove(g.nodes.size(), 0);
-  for (size_t i = 0; i < g.nodes.size(); ++i) {
-    if (remove[i] || g.nodes[i].op != OpType::kConv) continue;
-    fuse_at(g, i, remove);
-  }
-  erase_nodes(g, remove);
+  fuse_from_each(g, OpType::kConv, fuse_at);
   return {};
 }
 

@@ -138,12 +138,7 @@ bool fuse_at(Graph& g, size_t ri, std::vector<uint8_t>& remove) {
 }  // namespace
 
 Status fuse_layernorm(Graph& g) {
-  std::vector<uint8_t> remove(g.nodes.size(), 0);
-  for (size_t i = 0; i < g.nodes.size(); ++i) {
-    if (remove[i] || g.nodes[i].op != OpType::kReduceMean) continue;
-    fuse_at(g, i, remove);
-  }
-  erase_nodes(g, remove);
+  fuse_from_each(g, OpType::kReduceMean, fuse_at);
   return {};
 }
 

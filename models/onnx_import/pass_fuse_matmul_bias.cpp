@@ -60,12 +60,7 @@ bool fuse_at(Graph& g, size_t mi, std::vector<uint8_t>& remove) {
 }  // namespace
 
 Status fuse_matmul_bias(Graph& g) {
-  std::vector<uint8_t> remove(g.nodes.size(), 0);
-  for (size_t i = 0; i < g.nodes.size(); ++i) {
-    if (remove[i] || g.nodes[i].op != OpType::kMatMul) continue;
-    fuse_at(g, i, remove);
-  }
-  erase_nodes(g, remove);
+  fuse_from_each(g, OpType::kMatMul, fuse_at);
   return {};
 }
 
