@@ -62,25 +62,16 @@ Problem make_problem(int64_t batch, int64_t s_q, int64_t s_k, int64_t d, int64_t
   return pr;
 }
 
-struct AlignedBytes64 {
-  explicit AlignedBytes64(size_t n) : buf(n + 64) {}
-  void* get() {
-    auto a = reinterpret_cast<uintptr_t>(buf.data());
-    return reinterpret_cast<void*>((a + 63) & ~uintptr_t{63});
-  }
-  std::vector<unsigned char> buf;
-};
-
 std::vector<float> run_ref(const Problem& pr) {
   std::vector<float> y(static_cast<size_t>(pr.p.batch * pr.p.s_q * pr.p.d_v), std::nanf(""));
-  AlignedBytes64 scratch(attention_q8_ref_scratch_bytes(pr.p, 1));
+  AlignedScratch scratch(attention_q8_ref_scratch_bytes(pr.p, 1));
   attention_q8_ref(pr.p, pr.qq, pr.q.data(), pr.k.data(), pr.v.data(), y.data(), scratch.get(), 1, nullptr);
   return y;
 }
 
 std::vector<float> run_q8(const QVariant& var, const Problem& pr, int threads, ThreadPool* pool) {
   const AttentionQ8Plan plan = attention_q8_plan(var.isa, &cpu_features(), pr.p, pr.qq, threads, var.allow_dot);
-  AlignedBytes64 scratch(plan.scratch_bytes());
+  AlignedScratch scratch(plan.scratch_bytes());
   std::vector<float> y(static_cast<size_t>(pr.p.batch * pr.p.s_q * pr.p.d_v), std::nanf(""));
   attention_q8_run(plan, pr.q.data(), pr.k.data(), pr.v.data(), y.data(), scratch.get(), pool);
   return y;
@@ -210,7 +201,7 @@ TEST(AttentionQ8Ref, ScoresAreTheQuantizedProductAndKStopsAt127) {
   const double s0 = 2 * 0.0005, s1 = -386 * 0.0005;
   const double want = std::exp(s0) / (std::exp(s0) + std::exp(s1));
   std::vector<float> y(1);
-  AlignedBytes64 scratch(attention_q8_ref_scratch_bytes(p, 1));
+  AlignedScratch scratch(attention_q8_ref_scratch_bytes(p, 1));
   attention_q8_ref(p, qq, q.data(), k.data(), v.data(), y.data(), scratch.get(), 1, nullptr);
   EXPECT_NEAR(y[0], want, 1e-6);
 }

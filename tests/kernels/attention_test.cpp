@@ -54,16 +54,6 @@ Problem make_problem(int64_t batch, int64_t s_q, int64_t s_k, int64_t d, int64_t
   return pr;
 }
 
-// Scratch as the arena gives it: 64-byte aligned.
-struct Aligned {
-  explicit Aligned(size_t bytes) : buf(bytes / sizeof(float) + 32) {}
-  float* get() {
-    auto a = reinterpret_cast<uintptr_t>(buf.data());
-    return reinterpret_cast<float*>((a + 63) & ~uintptr_t{63});
-  }
-  std::vector<float> buf;
-};
-
 std::vector<float> run_ref(const Problem& pr) {
   std::vector<float> y(static_cast<size_t>(pr.p.batch * pr.p.s_q * pr.p.d_v), std::nanf(""));
   std::vector<float> s(attention_ref_scratch_floats(pr.p, 1));
@@ -73,7 +63,7 @@ std::vector<float> run_ref(const Problem& pr) {
 
 std::vector<float> run_flash(IsaLevel isa, const Problem& pr, int threads, ThreadPool* pool) {
   const AttentionPlan plan = attention_plan(attention_ukernel(isa), pr.p, threads);
-  Aligned scratch(plan.scratch_bytes());
+  AlignedScratch scratch(plan.scratch_bytes());
   std::vector<float> y(static_cast<size_t>(pr.p.batch * pr.p.s_q * pr.p.d_v), std::nanf(""));
   attention_run(plan, pr.q.data(), pr.k.data(), pr.v.data(), y.data(), scratch.get(), pool);
   return y;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <ostream>
 #include <random>
@@ -49,6 +50,17 @@ struct Scratch {
   explicit Scratch(size_t bytes) : buf(bytes / sizeof(float) + 16) {}
   void* get() { return buf.data(); }
   std::vector<float> buf;  // std::vector<float> is 16-byte aligned; kernels use unaligned loads
+};
+
+// Scratch as the arena gives it, 64-byte aligned, for kernels that rely on it
+// (the attention slots).
+struct AlignedScratch {
+  explicit AlignedScratch(size_t bytes) : buf(bytes / sizeof(float) + 32) {}
+  float* get() {
+    auto a = reinterpret_cast<uintptr_t>(buf.data());
+    return reinterpret_cast<float*>((a + 63) & ~uintptr_t{63});
+  }
+  std::vector<float> buf;
 };
 
 // Only the kernel sets this CPU and build can run are instantiated, so the
