@@ -83,11 +83,10 @@ namespace {
 
 // Deals `rows` consecutive im2col rows (k, k+1, ...; row r at src[r], `len`
 // pixels each) out to the panels: panel q gets, for each row, its MR floats
-// at d + q * panel_stride + r * MR. Rows go in groups so that each panel
-// receives rows·MR contiguous floats per visit: the panels lie K·MR floats
-// apart (a multiple of 4 KiB for most layers, so every panel start falls in
-// one L1 set), and one MR-float row per visit kept 25 such streams evicting
-// each other (im2col_pack_a was 10 % of resnet50's run).
+// at d + q * panel_stride + r * MR, so each panel receives rows·MR contiguous
+// floats per visit. (Grouping the rows alone measured no faster than one row
+// at a time; the gain in im2col_pack_a came from the copies below and the
+// shifted-plane rows of im2col_full_row.)
 template <int MR>
 void deal_rows(const float* const* src, int rows, int64_t len, int64_t panel_stride, float* d) {
   int64_t j = 0;
