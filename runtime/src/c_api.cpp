@@ -54,9 +54,11 @@ synet_status synet_model_from_buffer(const void* bytes, size_t size, synet_model
 
 void synet_model_free(synet_model* model) { delete model; }
 
-synet_status synet_model_arena_bytes(const synet_model* model, size_t* out_bytes) {
+synet_status synet_model_arena_bytes(const synet_model* model, int num_threads, size_t* out_bytes) {
   if (model == nullptr || out_bytes == nullptr) return fail_arg("model and out_bytes must not be NULL");
-  auto plan = synet::Session::plan_arena(*model->model);
+  synet::SessionOptions opt;
+  opt.num_threads = num_threads;
+  auto plan = synet::Session::plan_arena(*model->model, opt);
   if (!plan.ok()) return fail(plan.status());
   *out_bytes = plan->arena_bytes;
   return SYNET_OK;

@@ -127,9 +127,11 @@ ArenaPlan summarize(const MemoryPlan& plan) {
 
 }  // namespace
 
-Expected<ArenaPlan> Session::plan_arena(const Model& model) {
-  SYNET_ASSIGN_OR_RETURN(IsaLevel isa, session_isa(""));
-  SYNET_ASSIGN_OR_RETURN(Prepared p, prepare(model, 1, isa));
+Expected<ArenaPlan> Session::plan_arena(const Model& model, const SessionOptions& options) {
+  if (options.num_threads < 1 || options.num_threads > 256)
+    return InvalidArgument(cat("num_threads must be in [1, 256], got ", options.num_threads));
+  SYNET_ASSIGN_OR_RETURN(IsaLevel isa, session_isa(options.isa));
+  SYNET_ASSIGN_OR_RETURN(Prepared p, prepare(model, options.num_threads, isa));
   return summarize(p.plan);
 }
 

@@ -37,9 +37,10 @@ int main(int argc, char** argv) {
   CHECK(strlen(synet_last_error()) > 0);
 
   CHECK(synet_model_load(argv[1], &model) == SYNET_OK);
-  CHECK(synet_model_arena_bytes(model, &need) == SYNET_OK);
+  CHECK(synet_model_arena_bytes(model, 0, &need) == SYNET_INVALID_ARGUMENT);
+  CHECK(synet_model_arena_bytes(model, 2, &need) == SYNET_OK);
   CHECK(need > 0 && need <= sizeof g_arena);
-  CHECK(synet_session_create(model, 1, g_arena, need - 64, &session) == SYNET_ARENA_TOO_SMALL);
+  CHECK(synet_session_create(model, 2, g_arena, need - 64, &session) == SYNET_ARENA_TOO_SMALL);
   CHECK(synet_session_create(model, 2, g_arena, need, &session) == SYNET_OK);
 
   input = (float*)malloc(in_bytes);

@@ -107,6 +107,25 @@ TEST(Session, BoundBuffersAreUsedInPlace) {
   for (int i = 0; i < 90; ++i) EXPECT_NEAR(out[static_cast<size_t>(i)], want[static_cast<size_t>(i)], 1e-5f);
 }
 
+// A session's arena includes its kernels' per-thread scratch, so the size
+// asked beforehand must be for the same thread count and kernel set.
+TEST(Session, PlannedArenaMatchesTheSessionsForItsThreadCount) {
+  auto model = Model::from_graph(small_graph());
+  ASSERT_TRUE(model.ok());
+  for (int threads : {1, 3}) {
+    SessionOptions opt;
+    opt.num_threads = threads;
+    auto plan = Session::plan_arena(**model, opt);
+    ASSERT_TRUE(plan.ok());
+    auto s = Session::create(*model, opt);
+    ASSERT_TRUE(s.ok());
+    EXPECT_EQ(plan->arena_bytes, (*s)->arena_plan().arena_bytes) << threads << " threads";
+  }
+  SessionOptions bad;
+  bad.num_threads = 0;
+  EXPECT_EQ(Session::plan_arena(**model, bad).status().code(), StatusCode::kInvalidArgument);
+}
+
 TEST(Session, CallerArenaIsCheckedAndUsed) {
   auto model = Model::from_graph(small_graph());
   ASSERT_TRUE(model.ok());

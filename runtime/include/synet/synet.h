@@ -109,8 +109,10 @@ class Session {
  public:
   static Expected<std::unique_ptr<Session>> create(std::shared_ptr<const Model> model,
                                                    const SessionOptions& options = {});
-  // The arena size a session of `model` needs (no allocation of it).
-  static Expected<ArenaPlan> plan_arena(const Model& model);
+  // The arena size a session of `model` with `options` needs (no allocation
+  // of it; options.arena is ignored). The thread count and the kernel set
+  // matter: kernels plan per-thread scratch.
+  static Expected<ArenaPlan> plan_arena(const Model& model, const SessionOptions& options = {});
 
   ~Session();
   Session(const Session&) = delete;

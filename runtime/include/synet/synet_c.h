@@ -39,11 +39,12 @@ synet_status synet_model_load(const char* path, synet_model** out_model);
 /* `bytes` must be 64-byte aligned and outlive the model (no copy). */
 synet_status synet_model_from_buffer(const void* bytes, size_t size, synet_model** out_model);
 void synet_model_free(synet_model* model);
-/* Arena bytes a session of this model needs (for a static buffer). */
-synet_status synet_model_arena_bytes(const synet_model* model, size_t* out_bytes);
+/* Arena bytes a session of this model with `num_threads` threads needs (for a
+ * static buffer): kernels plan scratch per thread. */
+synet_status synet_model_arena_bytes(const synet_model* model, int num_threads, size_t* out_bytes);
 
 /* `arena` may be NULL (the session allocates it once) or a 64-byte aligned
- * caller buffer of at least synet_model_arena_bytes() bytes. */
+ * caller buffer of at least synet_model_arena_bytes(model, num_threads) bytes. */
 synet_status synet_session_create(const synet_model* model, int num_threads, void* arena,
                                   size_t arena_bytes, synet_session** out_session);
 void synet_session_free(synet_session* session);
