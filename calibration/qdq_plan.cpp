@@ -31,11 +31,28 @@ std::vector<float> constant_floats(const Graph& g, int32_t t) {
   return std::vector<float>(c.as<float>(), c.as<float>() + c.shape.numel());
 }
 
+// The residual a Conv had before pass_fuse_resize_conv put a ResizeConv chain
+// there (-1: none), and whether it did.
+int32_t residual_before_split(const Graph& g, const Node& conv, bool* split) {
+  int32_t r = input_at(conv, kResidual);
+  *split = false;
+  while (r >= 0) {
+    const Node* p = nullptr;
+    for (const Node& n : g.nodes)
+      if (!n.outputs.empty() && n.outputs[0] == r) p = &n;
+    if (p == nullptr || p->op != OpType::kResizeConv) break;
+    *split = true;
+    r = input_at(*p, 2);
+  }
+  return r;
+}
+
 // The calibrated parameters of a tensor of `fp32`, by index.
 using RangeOf = std::function<Expected<QuantParams>(int32_t t, const std::string& node)>;
 
 Expected<QdqConv> plan_conv(const Graph& fp32, const Node& q, const RangeOf& range,
-                            const std::map<std::string, QuantParams>& conv_out) {
+                            const std::map<std::string, QuantParams>& conv_out,
+                            const std::map<std::string, QdqSplitConv>& split) {
   const Node* c = find_conv(fp32, q.name);
   if (c == nullptr) return InvalidArgument("QDQ export: QConv '" + q.name + "' has no Conv in the FP32 graph");
   QdqConv e;
@@ -45,10 +62,22 @@ Expected<QdqConv> plan_conv(const Graph& fp32, const Node& q, const RangeOf& ran
   e.w_shape = w.shape;
   e.weights = constant_floats(fp32, c->inputs[kW]);
   if (const int32_t b = input_at(*c, kB); b >= 0) e.bias = constant_floats(fp32, b);
-  SYNET_ASSIGN_OR_RETURN(e.x, range(input_at(*c, kX), e.node));
   SYNET_ASSIGN_OR_RETURN(e.y, range(c->outputs[0], e.node));
   e.y_float = q.attr_string("output", "") == "float32";
-  if (const int32_t r = input_at(*c, kResidual); r >= 0) {
+  bool was_split = false;
+  const int32_t r = residual_before_split(fp32, *c, &was_split);
+  if (was_split) {
+    auto it = split.find(e.node);
+    if (it == split.end())
+      return InvalidArgument("QDQ export: no unfused weights and input range for the split Conv '" + e.node + "'");
+    e.w_shape = it->second.w_shape;
+    e.weights = it->second.weights;
+    e.bias = it->second.bias;
+    e.x = it->second.x;
+  } else {
+    SYNET_ASSIGN_OR_RETURN(e.x, range(input_at(*c, kX), e.node));
+  }
+  if (r >= 0) {
     e.residual = true;
     SYNET_ASSIGN_OR_RETURN(e.r, range(r, e.node));
     auto it = conv_out.find(e.node);
@@ -91,18 +120,43 @@ std::vector<std::string> qdq_residual_convs(const Graph& fp32, const Graph& int8
   for (const Node& q : int8.nodes) {
     if (q.op != OpType::kQConv) continue;
     const Node* c = find_conv(fp32, q.name);
-    if (c != nullptr && input_at(*c, kResidual) >= 0) out.push_back(q.name);
+    bool split = false;
+    if (c != nullptr && residual_before_split(fp32, *c, &split) >= 0) out.push_back(q.name);
+  }
+  return out;
+}
+
+std::vector<std::string> split_convs(const Graph& fp32) {
+  std::vector<std::string> out;
+  for (const Node& c : fp32.nodes) {
+    bool split = false;
+    if (c.op == OpType::kConv) residual_before_split(fp32, c, &split);
+    if (split) out.push_back(c.name);
+  }
+  return out;
+}
+
+std::vector<std::string> qdq_split_convs(const Graph& fp32, const Graph& int8) {
+  std::vector<std::string> out;
+  for (const Node& q : int8.nodes) {
+    if (q.op != OpType::kQConv) continue;
+    const Node* c = find_conv(fp32, q.name);
+    bool split = false;
+    if (c != nullptr) residual_before_split(fp32, *c, &split);
+    if (split) out.push_back(q.name);
   }
   return out;
 }
 
 Expected<QdqPlan> plan_qdq(const Graph& fp32, const Graph& int8, const std::map<int32_t, QuantParams>& ranges,
-                           const std::map<std::string, QuantParams>& conv_out) {
+                           const std::map<std::string, QuantParams>& conv_out,
+                           const std::map<std::string, QdqSplitConv>& split) {
   // A MaxPool our graph runs on uint8 quantizes its output with its input's
   // parameters (graph_quantizer.cpp); the QDQ model must round there alike.
   std::map<int32_t, QuantParams> shared = ranges;
   for (const Node& p : int8.nodes) {
-    if (p.op != OpType::kMaxPool || p.inputs.empty() || int8.tensors[static_cast<size_t>(p.inputs[0])].dtype != DType::kUint8)
+    if (p.op != OpType::kMaxPool || p.inputs.empty() ||
+        int8.tensors[static_cast<size_t>(p.inputs[0])].dtype != DType::kUint8)
       continue;
     for (const Node& f : fp32.nodes)
       if (f.op == OpType::kMaxPool && f.name == p.name && !f.inputs.empty() && shared.count(f.inputs[0]))
@@ -118,7 +172,7 @@ Expected<QdqPlan> plan_qdq(const Graph& fp32, const Graph& int8, const std::map<
   QdqPlan plan;
   for (const Node& q : int8.nodes) {
     if (q.op == OpType::kQConv) {
-      SYNET_ASSIGN_OR_RETURN(QdqConv c, plan_conv(fp32, q, range, conv_out));
+      SYNET_ASSIGN_OR_RETURN(QdqConv c, plan_conv(fp32, q, range, conv_out, split));
       plan.convs.push_back(std::move(c));
     } else if (q.op == OpType::kQLinear) {
       SYNET_ASSIGN_OR_RETURN(QdqLinear l, plan_linear(fp32, q, range, readers));

@@ -37,9 +37,9 @@ struct QdqConv {
 // A linear layer (linear_match.h): Y = X · W + b, MatMul B [K, F] or Gemm B
 // ([F, K] with transB = 1, else [K, F]).
 struct QdqLinear {
-  std::string node;            // the ONNX MatMul / Gemm node's name
-  bool gemm = false;           // Gemm (else MatMul)
-  bool trans_b = false;        // Gemm's transB
+  std::string node;      // the ONNX MatMul / Gemm node's name
+  bool gemm = false;     // Gemm (else MatMul)
+  bool trans_b = false;  // Gemm's transB
   int64_t k = 0, features = 0;
   std::vector<float> weights;  // [features, K] whatever the ONNX layout
   std::vector<float> bias;     // [features]; empty when none
@@ -57,6 +57,22 @@ struct QdqPlan {
   std::vector<std::string> float_in_qdq;
 };
 
+// A Conv the importer split by its Concat's inputs (pass_fuse_resize_conv:
+// the trunk part stays a Conv, the upsampled pooled branches became a
+// ResizeConv chain feeding its residual). The ONNX Conv still reads the whole
+// Concat, so its QDQ needs the Concat's range and the whole weight, both from
+// the unfused import.
+struct QdqSplitConv {
+  Shape w_shape;
+  std::vector<float> weights;  // [M, C, kh, kw] over the Concat's channels, BatchNorm folded
+  std::vector<float> bias;     // [M]; empty when none
+  QuantParams x;               // the Concat's range
+};
+
+// Names of the Convs of `fp32` split that way, and of those that are INT8 in `int8`.
+std::vector<std::string> split_convs(const Graph& fp32);
+std::vector<std::string> qdq_split_convs(const Graph& fp32, const Graph& int8);
+
 // Names of the INT8 Convs that fuse a residual Add. The fused graph has no
 // tensor for such a Conv's own output, but a QDQ model needs its range
 // (ONNX Runtime makes QLinearConv only when the Conv output goes into a
@@ -65,9 +81,10 @@ std::vector<std::string> qdq_residual_convs(const Graph& fp32, const Graph& int8
 
 // Every QConv and QLinear of `int8`. `ranges`: the calibration, by tensor
 // index of `fp32`; `conv_out`: the pre-Add ranges of qdq_residual_convs, by
-// Conv name. An INT8 node the plan cannot trace back to `fp32` is an error,
-// not a silent FP32 layer: the export would no longer be our calibration.
+// Conv name; `split`: qdq_split_convs' unfused Convs, by name. An INT8 node the plan cannot trace back to `fp32` is an
+// error, not a silent FP32 layer: the export would no longer be our calibration.
 Expected<QdqPlan> plan_qdq(const Graph& fp32, const Graph& int8, const std::map<int32_t, QuantParams>& ranges,
-                           const std::map<std::string, QuantParams>& conv_out);
+                           const std::map<std::string, QuantParams>& conv_out,
+                           const std::map<std::string, QdqSplitConv>& split = {});
 
 }  // namespace synet::calib

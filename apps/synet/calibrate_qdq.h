@@ -40,4 +40,14 @@ struct QdqRequest {
 // Writes the QDQ model and prints one summary line on stdout.
 Status write_calibration_qdq(const QdqRequest& req);
 
+// Writes the ranges of `observed` (tensors of *req.fp32) as a TensorRT
+// calibration cache under their ONNX names (req.out_path is unused). A Conv
+// the importer split by its Concat (pass_fuse_resize_conv) reads, in the ONNX
+// file, a Concat of Resize outputs that our graph does not have: those are
+// observed on an unfused import as above, and our graph's own ResizeConv
+// outputs, which TensorRT would not know, are left out. Needs the ONNX file
+// only then.
+Status write_calibration_trt_cache(const QdqRequest& req, const std::vector<int32_t>& observed,
+                                   const std::string& path);
+
 }  // namespace synet::cli

@@ -36,7 +36,6 @@
 #include "preprocess.h"
 #include "quant_metrics.h"
 #include "range_estimator.h"
-#include "trt_cache.h"
 
 namespace synet::cli {
 
@@ -399,24 +398,15 @@ int cmd_calibrate(int argc, char** argv) {
   int8->metadata.emplace_back("quantization.calibration_images", std::to_string(calib_idx.size()));
   Status st = write_deploy_file(*int8, args.get("--output"));
   if (!st.ok()) return fail("write", st);
+  QdqRequest qr{.onnx_path = model_path, .out_path = args.get("--qdq-onnx"), .input_shapes = args.all("--input"),
+                .fp32 = &fp32, .int8 = &*int8, .ranges = &params, .images = {}, .preprocess = *spec,
+                .method = *method, .percentile = percentile, .threads = threads};
+  for (size_t i : calib_idx) qr.images.push_back(&images[i]);
   if (args.has("--trt-cache")) {
-    std::vector<std::pair<std::string, calib::Range>> ranges;
-    for (int32_t t : observed) {
-      const calib::QuantParams& p = params[t];
-      ranges.emplace_back(fp32.tensors[static_cast<size_t>(t)].name,
-                          calib::Range{-p.zero_point * p.scale, (255 - p.zero_point) * p.scale});
-    }
-    std::FILE* f = std::fopen(args.get("--trt-cache").c_str(), "w");
-    const std::string text = calib::trt_calibration_cache(ranges);
-    if (f == nullptr || std::fwrite(text.data(), 1, text.size(), f) != text.size())
-      return fail("--trt-cache", IoError("cannot write '" + args.get("--trt-cache") + "'"));
-    std::fclose(f);
+    Status ts = write_calibration_trt_cache(qr, observed, args.get("--trt-cache"));
+    if (!ts.ok()) return fail("--trt-cache", ts);
   }
   if (args.has("--qdq-onnx")) {
-    QdqRequest qr{.onnx_path = model_path, .out_path = args.get("--qdq-onnx"), .input_shapes = args.all("--input"),
-                  .fp32 = &fp32, .int8 = &*int8, .ranges = &params, .images = {}, .preprocess = *spec,
-                  .method = *method, .percentile = percentile, .threads = threads};
-    for (size_t i : calib_idx) qr.images.push_back(&images[i]);
     Status qs = write_calibration_qdq(qr);
     if (!qs.ok()) return fail("--qdq-onnx", qs);
   }

@@ -50,6 +50,7 @@ Expected<Graph> import_model(std::span<const std::byte> bytes, const ImportOptio
     SYNET_RETURN_IF_ERROR(fuse_matmul_bias(g));
     SYNET_RETURN_IF_ERROR(fuse_hardswish(g));
     SYNET_RETURN_IF_ERROR(fuse_conv_activation(g));
+    SYNET_RETURN_IF_ERROR(fuse_resize_conv(g));
   }
   SYNET_RETURN_IF_ERROR(eliminate_dead_code(g));
   SYNET_RETURN_IF_ERROR(check_graph(g).with_context("importer produced an invalid graph (a SyNeT-RT bug): "));

@@ -32,6 +32,8 @@ Status fuse_attention(Graph& g);
 Status fuse_matmul_bias(Graph& g);
 // Conv [+ Add residual] [+ Relu | Clip | HardSwish] -> one Conv.
 Status fuse_conv_activation(Graph& g);
+// Conv(Concat(X, Resize(small P)...)) -> Conv(X) + a ResizeConv chain (PSP heads).
+Status fuse_resize_conv(Graph& g);
 // Nodes that reach no output, unused tensors and storage dropped; tensors renumbered.
 Status eliminate_dead_code(Graph& g);
 

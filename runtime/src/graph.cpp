@@ -67,6 +67,7 @@ constexpr OpName kOpNames[] = {
     {OpType::kDequantizeLinear, "DequantizeLinear"},
     {OpType::kQConv, "QConv"},
     {OpType::kQLinear, "QLinear"},
+    {OpType::kResizeConv, "ResizeConv"},
 };
 }  // namespace
 

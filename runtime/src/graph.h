@@ -122,6 +122,9 @@ enum class OpType : uint16_t {
              // Gemm with a constant weight): inputs X uint8 [.., K], W int8
              // [F, K] (constant), scale float [F], B float [F] (optional),
              // residual uint8 (optional); see ops/compute/qlinear_op.cpp
+  kResizeConv,  // SyNeT-specific Conv(Resize(X), W) + residual, factorised: a
+                // PSP head's pooled branches (importer pass_fuse_resize_conv);
+                // see ops/compute/resize_conv_op.cpp
   kCount  // keep last
 };
 

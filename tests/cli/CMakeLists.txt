@@ -163,7 +163,8 @@ add_test(NAME cli_calibrate_int8 COMMAND sh -c
    grep -q '13 of 13 convolutions in INT8' tiny.txt && $<TARGET_FILE:synet> bench tiny_int8.synet --runs 3 > /dev/null && \
    $<TARGET_FILE:synet> calibrate ${BUNDLED}/lort_tiny.onnx --images frames --target-cosine 0.99995 --trt-cache tiny.cache \
      -o tiny_mixed.synet > mixed.txt && cat mixed.txt tiny.cache && head -1 tiny.cache | grep -q '^TRT-' && \
-   grep -Eq '^image: [0-9a-f]{8}$' tiny.cache && \
+   grep -Eq '^image: [0-9a-f]{8}$' tiny.cache && grep -Eq '^/psp/Concat[^:]*: [0-9a-f]{8}$' tiny.cache && \
+   ! grep -q resize_conv tiny.cache && \
    awk '/INT8 vs FP32/ { for (i = 1; i <= NF; ++i) if ($i == \"cosine\") c = $(i + 1) } END { exit !(c >= 0.99995) }' mixed.txt && \
    mkdir -p bad && cp frames/f0001.ppm bad/ && echo junk > bad/broken.png && \
    $<TARGET_FILE:synet> calibrate color_features.onnx --images bad -o bad.synet 2> bad.err > /dev/null && grep -q 'skipping .*broken.png' bad.err && \

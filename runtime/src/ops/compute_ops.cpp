@@ -26,6 +26,7 @@ constexpr OpDef kComputeOps[] = {
     {OpType::kAttention, attention_infer, attention_create, attention_macs, false, false},
     {OpType::kQConv, qconv_infer, qconv_create, qconv_macs, false, false},
     {OpType::kQLinear, qlinear_infer, qlinear_create, qlinear_macs, false, false},
+    {OpType::kResizeConv, resize_conv_infer, resize_conv_create, resize_conv_macs, false, false},
 };
 }  // namespace
 

@@ -28,6 +28,7 @@ SYNET_COMPUTE_OP(reduce)  // ReduceMean, ReduceSum, ReduceL2, ReduceMax (dispatc
 SYNET_COMPUTE_OP(gelu)
 SYNET_COMPUTE_OP(attention)  // fused Q·Kᵀ -> softmax -> ·V (SyNeT-specific)
 SYNET_COMPUTE_OP(qconv)      // INT8 convolution, requantisation fused (SyNeT-specific)
+SYNET_COMPUTE_OP(resize_conv)  // Conv of a Resize, factorised (SyNeT-specific)
 SYNET_COMPUTE_OP(qlinear)    // INT8 linear layer (MatMul / Gemm), requantisation fused (SyNeT-specific)
 
 #undef SYNET_COMPUTE_OP

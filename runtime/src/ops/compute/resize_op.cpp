@@ -6,10 +6,58 @@
 #include "common/vecops_run.h"
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
+#include "ops/compute/resize_modes.h"
 #include "ref/resize_ref.h"
 #include "str_cat.h"
 
 namespace synet::compute {
+
+Status parse_resize_modes(const NodeView& v, ResizeMode* mode_out, ResizeCoord* coord_out, ResizeNearest* nearest_out) {
+  const std::string mode = v.node.attr_string("mode", "nearest");
+  if (mode == "nearest") {
+    *mode_out = ResizeMode::kNearest;
+  } else if (mode == "linear") {
+    *mode_out = ResizeMode::kLinear;
+  } else if (mode == "cubic") {
+    return Unsupported(cat(v.where(), "attribute 'mode' = 'cubic' is not supported (use 'nearest' or 'linear')"));
+  } else {
+    return InvalidModel(cat(v.where(), "attribute 'mode' = '", mode, "' is not one of nearest, linear, cubic"));
+  }
+  const std::string coord = v.node.attr_string("coordinate_transformation_mode", "half_pixel");
+  if (coord == "half_pixel") {
+    *coord_out = ResizeCoord::kHalfPixel;
+  } else if (coord == "pytorch_half_pixel") {
+    *coord_out = ResizeCoord::kPytorchHalfPixel;
+  } else if (coord == "align_corners") {
+    *coord_out = ResizeCoord::kAlignCorners;
+  } else if (coord == "asymmetric") {
+    *coord_out = ResizeCoord::kAsymmetric;
+  } else if (coord == "tf_half_pixel_for_nn") {
+    *coord_out = ResizeCoord::kTfHalfPixelForNn;
+  } else if (coord == "tf_crop_and_resize") {
+    return Unsupported(cat(v.where(),
+                           "attribute 'coordinate_transformation_mode' = 'tf_crop_and_resize' is not "
+                           "supported"));
+  } else {
+    return InvalidModel(cat(v.where(), "attribute 'coordinate_transformation_mode' = '", coord, "' is unknown"));
+  }
+  const std::string nearest = v.node.attr_string("nearest_mode", "round_prefer_floor");
+  if (nearest == "round_prefer_floor") {
+    *nearest_out = ResizeNearest::kRoundPreferFloor;
+  } else if (nearest == "round_prefer_ceil") {
+    *nearest_out = ResizeNearest::kRoundPreferCeil;
+  } else if (nearest == "floor") {
+    *nearest_out = ResizeNearest::kFloor;
+  } else if (nearest == "ceil") {
+    *nearest_out = ResizeNearest::kCeil;
+  } else {
+    return InvalidModel(cat(v.where(), "attribute 'nearest_mode' = '", nearest,
+                            "' is not one of round_prefer_floor, round_prefer_ceil, floor, ceil"));
+  }
+  const int64_t antialias = v.node.attr_int("antialias", 0);
+  if (antialias != 0) return Unsupported(cat(v.where(), "attribute 'antialias' = ", antialias, " is not supported"));
+  return {};
+}
 
 namespace {
 
@@ -20,52 +68,6 @@ struct ResizeConfig {
   int64_t out_h = 1, out_w = 1;
   float scale_h = 1.f, scale_w = 1.f;
 };
-
-Status parse_modes(const NodeView& v, ResizeConfig* c) {
-  const std::string mode = v.node.attr_string("mode", "nearest");
-  if (mode == "nearest") {
-    c->mode = ResizeMode::kNearest;
-  } else if (mode == "linear") {
-    c->mode = ResizeMode::kLinear;
-  } else if (mode == "cubic") {
-    return Unsupported(cat(v.where(), "attribute 'mode' = 'cubic' is not supported (use 'nearest' or 'linear')"));
-  } else {
-    return InvalidModel(cat(v.where(), "attribute 'mode' = '", mode, "' is not one of nearest, linear, cubic"));
-  }
-  const std::string coord = v.node.attr_string("coordinate_transformation_mode", "half_pixel");
-  if (coord == "half_pixel") {
-    c->coord = ResizeCoord::kHalfPixel;
-  } else if (coord == "pytorch_half_pixel") {
-    c->coord = ResizeCoord::kPytorchHalfPixel;
-  } else if (coord == "align_corners") {
-    c->coord = ResizeCoord::kAlignCorners;
-  } else if (coord == "asymmetric") {
-    c->coord = ResizeCoord::kAsymmetric;
-  } else if (coord == "tf_half_pixel_for_nn") {
-    c->coord = ResizeCoord::kTfHalfPixelForNn;
-  } else if (coord == "tf_crop_and_resize") {
-    return Unsupported(cat(v.where(), "attribute 'coordinate_transformation_mode' = 'tf_crop_and_resize' is not "
-                                      "supported"));
-  } else {
-    return InvalidModel(cat(v.where(), "attribute 'coordinate_transformation_mode' = '", coord, "' is unknown"));
-  }
-  const std::string nearest = v.node.attr_string("nearest_mode", "round_prefer_floor");
-  if (nearest == "round_prefer_floor") {
-    c->nearest = ResizeNearest::kRoundPreferFloor;
-  } else if (nearest == "round_prefer_ceil") {
-    c->nearest = ResizeNearest::kRoundPreferCeil;
-  } else if (nearest == "floor") {
-    c->nearest = ResizeNearest::kFloor;
-  } else if (nearest == "ceil") {
-    c->nearest = ResizeNearest::kCeil;
-  } else {
-    return InvalidModel(cat(v.where(), "attribute 'nearest_mode' = '", nearest,
-                            "' is not one of round_prefer_floor, round_prefer_ceil, floor, ceil"));
-  }
-  const int64_t antialias = v.node.attr_int("antialias", 0);
-  if (antialias != 0) return Unsupported(cat(v.where(), "attribute 'antialias' = ", antialias, " is not supported"));
-  return {};
-}
 
 bool has_elements(const TensorInfo* t) { return t != nullptr && t->shape.numel() > 0; }
 
@@ -82,11 +84,11 @@ Expected<ResizeConfig> parse_resize(const NodeView& v) {
                                         {"antialias", AttrType::kInt}}));
   SYNET_RETURN_IF_ERROR(require_float(v, 0, "X"));
   ResizeConfig c;
-  SYNET_RETURN_IF_ERROR(parse_modes(v, &c));
+  SYNET_RETURN_IF_ERROR(parse_resize_modes(v, &c.mode, &c.coord, &c.nearest));
   const Shape& x = v.input(0)->shape;
   if (x.rank != 4)
-    return Unsupported(cat(v.where(), "input X has shape ", x.to_string(),
-                           "; only 4-D NCHW input (resizing H and W) is supported"));
+    return Unsupported(
+        cat(v.where(), "input X has shape ", x.to_string(), "; only 4-D NCHW input (resizing H and W) is supported"));
   const bool with_scales = has_elements(v.input(2)), with_sizes = has_elements(v.input(3));
   if (with_scales == with_sizes)
     return InvalidModel(cat(v.where(), "exactly one of 'scales' (input 2) and 'sizes' (input 3) must be non-empty"));
@@ -128,8 +130,8 @@ Expected<ResizeConfig> parse_resize(const NodeView& v) {
     }
   }
   if (c.out_h < 1 || c.out_w < 1)
-    return InvalidModel(cat(v.where(), "output spatial size ", c.out_h, "x", c.out_w, " is empty (input ",
-                            x.to_string(), ")"));
+    return InvalidModel(
+        cat(v.where(), "output spatial size ", c.out_h, "x", c.out_w, " is empty (input ", x.to_string(), ")"));
   if (x[2] < 1 || x[3] < 1)
     return InvalidModel(cat(v.where(), "input X has shape ", x.to_string(), "; cannot resize an empty image"));
   SYNET_RETURN_IF_ERROR(check_shape(v, Shape{x[0], x[1], c.out_h, c.out_w}, "output Y"));
@@ -195,7 +197,7 @@ Expected<std::unique_ptr<Kernel>> resize_create(const NodeView& v, const KernelC
 
 uint64_t resize_macs(const NodeView& v) {
   return v.node.attr_string("mode", "nearest") == "linear" ? mul_macs({static_cast<int64_t>(output_numel_macs(v)), 3})
-                                                            : 0;
+                                                           : 0;
 }
 
 }  // namespace synet::compute

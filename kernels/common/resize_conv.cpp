@@ -1,0 +1,159 @@
+#include "common/resize_conv.h"
+
+#include <algorithm>
+
+#include "common/vecops.h"
+#include "thread_pool.h"
+
+namespace synet {
+
+namespace {
+
+size_t round16(int64_t n) { return static_cast<size_t>((n + 15) / 16 * 16); }
+
+// d[0, n) = sum_k w[k] · s[k][0, n), in blocks held in registers, so d is
+// written once instead of once per term (the terms are a tap row's or
+// column's up to two samples each; d is up to a [40][512] row, from L2).
+void weighted_sum(int nt, const float* const* s, const float* w, float* d, int64_t n) {
+  constexpr int64_t kBlock = 16;
+  int64_t j = 0;
+  for (; j + kBlock <= n; j += kBlock) {
+    float acc[kBlock] = {};
+    for (int k = 0; k < nt; ++k)
+      for (int64_t l = 0; l < kBlock; ++l) acc[l] += w[k] * s[k][j + l];
+    for (int64_t l = 0; l < kBlock; ++l) d[j + l] = acc[l];
+  }
+  for (; j < n; ++j) {
+    float acc = 0.f;
+    for (int k = 0; k < nt; ++k) acc += w[k] * s[k][j];
+    d[j] = acc;
+  }
+}
+
+}  // namespace
+
+ResizeConv::AxisTerms ResizeConv::make_terms(const ResizeAxisTable& t, int64_t out, int64_t taps, int64_t stride,
+                                             int64_t dilation, int64_t pad, int64_t resized) {
+  AxisTerms a;
+  a.begin.reserve(static_cast<size_t>(out * taps + 1));
+  for (int64_t o = 0; o < out; ++o)
+    for (int64_t k = 0; k < taps; ++k) {
+      a.begin.push_back(static_cast<int32_t>(a.terms.size()));
+      const int64_t r = o * stride - pad + k * dilation;
+      if (r < 0 || r >= resized) continue;  // the convolution's zero padding
+      const auto ri = static_cast<size_t>(r);
+      const auto i0 = static_cast<int32_t>(t.i0[ri]), i1 = static_cast<int32_t>(t.i1[ri]);
+      const float w1 = t.w1[ri];
+      // Resize computes s0 + (s1 - s0) * w1: exactly s0 when the neighbours
+      // coincide (an edge, or nearest mode) or w1 is 0.
+      if (i0 == i1 || w1 == 0.f) {
+        a.terms.push_back({i0, 1.f});
+      } else {
+        a.terms.push_back({i0, 1.f - w1});
+        a.terms.push_back({i1, w1});
+      }
+    }
+  a.begin.push_back(static_cast<int32_t>(a.terms.size()));
+  return a;
+}
+
+ResizeConv::ResizeConv(const ResizeConvParams& p, const float* w, IsaLevel isa, const CpuFeatures* cpu, int threads)
+    : p_(p), threads_(std::max(1, threads)) {
+  const ConvParams& c = p.conv;
+  const int64_t taps = c.kernel_h * c.kernel_w, hw = p.in_h * p.in_w, to = taps * c.out_c;
+  plan_ = sgemm_plan(isa, cpu, hw, to, c.in_c, threads_);
+  // B[ci][t·O + o] = W[o][ci][t]: the GEMM's columns are tap-major.
+  std::vector<float> b(static_cast<size_t>(c.in_c * to));
+  for (int64_t o = 0; o < c.out_c; ++o)
+    for (int64_t ci = 0; ci < c.in_c; ++ci)
+      for (int64_t t = 0; t < taps; ++t)
+        b[static_cast<size_t>(ci * to + t * c.out_c + o)] = w[(o * c.in_c + ci) * taps + t];
+  packed_w_ = AlignedFloats(plan_.packed_b_floats());
+  sgemm_pack_b(plan_, b.data(), to, false, 1.f, packed_w_.data());
+  rows_ = make_terms(*p.rows, c.out_h, c.kernel_h, c.stride_h, c.dilation_h, c.pad_top, c.in_h);
+  cols_ = make_terms(*p.cols, c.out_w, c.kernel_w, c.stride_w, c.dilation_w, c.pad_left, c.in_w);
+  p_.rows = p_.cols = nullptr;
+  vec_ = vec_ops(isa);
+  q_floats_ = round16(hw * to);
+  h1_floats_ = round16(p.in_h * c.kernel_h * c.out_w * c.out_c);
+  z_floats_ = round16(c.out_w * c.out_c);
+  gemm_bytes_ = (plan_.scratch_bytes() + 63) / 64 * 64;
+}
+
+size_t ResizeConv::scratch_bytes() const {
+  return (q_floats_ + h1_floats_ + static_cast<size_t>(threads_) * z_floats_) * sizeof(float) + gemm_bytes_;
+}
+
+// At most two samples per tap along an axis.
+static_assert(ResizeConv::kMaxKernel * 2 == ResizeConv::kMaxTerms);
+
+void ResizeConv::run(const float* x, const float* residual, float* y, void* scratch, ThreadPool* pool) const {
+  const ConvParams& c = p_.conv;
+  const int64_t oc = c.out_c, kh = c.kernel_h, kw = c.kernel_w, to = kh * kw * oc;
+  const int64_t hw = p_.in_h * p_.in_w, wo = c.out_w, ho = c.out_h, plane = ho * wo;
+  float* q = static_cast<float*>(scratch);
+  float* h1 = q + q_floats_;
+  float* z = h1 + h1_floats_;
+  void* gemm = z + static_cast<size_t>(threads_) * z_floats_;
+  const SgemmOperand b{packed_w_.data(), 0, false, true};
+  for (int64_t n = 0; n < c.batch; ++n) {
+    const float* rn = residual != nullptr ? residual + n * oc * plane : nullptr;
+    float* yn = y + n * oc * plane;
+    // (1) Q[pix][t·O + o] = sum_ci P[ci][pix] · W[o][ci][t]; A = Pᵀ, P being [C][h·w].
+    const SgemmOperand a{x + n * c.in_c * hw, hw, true, false};
+    sgemm_run(plan_, a, b, q, to, SgemmEpilogue{}, gemm, pool);
+    // (2) h1[(i·kh + ty)·wo + xo][o] = sum_tx sum_(j, wx) wx · Q[i·in_w + j][(ty·kw + tx)·O + o].
+    parallel_for(pool, p_.in_h * kh, [&](int64_t begin, int64_t end) {
+      for (int64_t it = begin; it < end; ++it) {
+        const int64_t i = it / kh, ty = it % kh;
+        for (int64_t xo = 0; xo < wo; ++xo) {
+          const float* src[kMaxTerms];
+          float wt[kMaxTerms];
+          int nt = 0;
+          for (int64_t tx = 0; tx < kw; ++tx) {
+            const auto e = static_cast<size_t>(xo * kw + tx);
+            for (int32_t k = cols_.begin[e]; k < cols_.begin[e + 1]; ++k) {
+              const Term tm = cols_.terms[static_cast<size_t>(k)];
+              src[nt] = q + (i * p_.in_w + tm.src) * to + (ty * kw + tx) * oc;
+              wt[nt++] = tm.w;
+            }
+          }
+          weighted_sum(nt, src, wt, h1 + (it * wo + xo) * oc, oc);
+        }
+      }
+    });
+    // (3) Per output row: z[xo][o] = sum_ty sum_(i, wy) wy · h1[(i·kh + ty)·wo + xo][o]
+    // (whole [wo][O] blocks), then into NCHW with the residual.
+    const int64_t slots = threads_;
+    parallel_for(pool, slots, [&](int64_t begin, int64_t end) {
+      for (int64_t t = begin; t < end; ++t) {
+        float* zt = z + static_cast<size_t>(t) * z_floats_;
+        for (int64_t yo = ho * t / slots; yo < ho * (t + 1) / slots; ++yo) {
+          const float* src[kMaxTerms];
+          float wt[kMaxTerms];
+          int nt = 0;
+          for (int64_t ty = 0; ty < kh; ++ty) {
+            const auto e = static_cast<size_t>(yo * kh + ty);
+            for (int32_t k = rows_.begin[e]; k < rows_.begin[e + 1]; ++k) {
+              const Term tm = rows_.terms[static_cast<size_t>(k)];
+              src[nt] = h1 + (tm.src * kh + ty) * wo * oc;
+              wt[nt++] = tm.w;
+            }
+          }
+          weighted_sum(nt, src, wt, zt, wo * oc);
+          const float* r = rn != nullptr ? rn + yo * wo : nullptr;
+          float* dst = yn + yo * wo;
+          if (vec_ != nullptr) {
+            vec_->transpose_act(zt, oc, wo, r, dst, plane, ConvActivation::kNone, 0.f, 0.f, 0, oc);
+          } else {
+            for (int64_t o = 0; o < oc; ++o)
+              for (int64_t xo = 0; xo < wo; ++xo)
+                dst[o * plane + xo] = zt[xo * oc + o] + (r != nullptr ? r[o * plane + xo] : 0.f);
+          }
+        }
+      }
+    });
+  }
+}
+
+}  // namespace synet

@@ -1,0 +1,69 @@
+// Conv(Resize(P), W) + R without forming the resized map (contract:
+// ref/resize_conv_ref.h). Both operators are linear, and the resize acts on
+// each channel alone, so the channel mixing can run first on the small map:
+//   Q_t = W_t · P            for each of the kh x kw taps t   (one GEMM)
+//   Y[o, y, x] = R + sum_t Resize(Q_t)[o, y·s - pad + t_y·d, x·s - pad + t_x·d]
+// and the resize of Q_t is only ever sampled, two source rows by two source
+// columns, at the positions the convolution reads (zero outside the resized
+// map, which is the convolution's zero padding). For a PSP head's 6x6 pooled
+// branch under a 3x3 convolution to 30x40 that is 85 M multiplies in the GEMM
+// and ~6 M in the sampling, against 2.8 G for the convolution of the
+// upsampled map.
+//
+// Run: (1) Q = Pᵀ · [W_t]ᵀ, pixel-major [h·w][taps·O] (packed GEMM, W packed
+// at load); (2) per source row i and tap row t_y, the column samples of every
+// output column x, [x][O]; (3) per output row, the weighted sum of the two
+// source rows of each tap row, [x][O], transposed into NCHW with R added.
+// Every output element is computed the same way whatever the thread count.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "common/sgemm.h"
+#include "platform/cpu_features.h"
+#include "ref/resize_conv_ref.h"
+
+namespace synet {
+
+struct VecOps;
+
+class ResizeConv {
+ public:
+  // Kernel extents the factorised kernel takes (the op falls back to the
+  // reference beyond): bounds the samples summed per output element.
+  static constexpr int kMaxKernel = 16;
+  static constexpr int kMaxTerms = 2 * kMaxKernel;
+  // w: [O, C, kh, kw]; p.rows / p.cols are read here and not kept.
+  ResizeConv(const ResizeConvParams& p, const float* w, IsaLevel isa, const CpuFeatures* cpu, int threads);
+  size_t scratch_bytes() const;
+  // x [batch, C, in_h, in_w]; residual null or Y's shape; scratch 64-byte aligned.
+  void run(const float* x, const float* residual, float* y, void* scratch, ThreadPool* pool) const;
+  const char* name() const { return name_; }
+
+ private:
+  // One source sample along an axis: index into the small map and weight.
+  struct Term {
+    int32_t src;
+    float w;
+  };
+  // terms for output position o and tap k: [begin[o*taps+k], begin[o*taps+k+1]).
+  struct AxisTerms {
+    std::vector<int32_t> begin;
+    std::vector<Term> terms;
+  };
+  static AxisTerms make_terms(const ResizeAxisTable& t, int64_t out, int64_t taps, int64_t stride, int64_t dilation,
+                              int64_t pad, int64_t resized);
+
+  ResizeConvParams p_;
+  SgemmPlan plan_;
+  AlignedFloats packed_w_;  // B = [C][taps·O], packed
+  AxisTerms rows_, cols_;
+  const VecOps* vec_ = nullptr;
+  int threads_ = 1;
+  const char* name_ = "resize_conv_f32";
+  size_t q_floats_ = 0, h1_floats_ = 0, z_floats_ = 0, gemm_bytes_ = 0;
+};
+
+}  // namespace synet
