@@ -1,3 +1,5 @@
+#include <vector>
+
 #include "graph_edit.h"
 #include "passes.h"
 
@@ -27,6 +29,28 @@ bool is_zero_pad(const Graph& g, const Node& node) {
   return in.shape == out.shape && in.dtype == out.dtype;
 }
 
+// A Transpose that keeps the order of every axis longer than 1 moves no
+// data: it is a Reshape, which the planner aliases instead of copying.
+// torchvision's ViT swaps batch and sequence around each attention block
+// ([1, 197, 768] <-> [197, 1, 768]), two copies per layer for nothing.
+bool is_size1_transpose(const Graph& g, const Node& node) {
+  if (node.op != OpType::kTranspose || node.inputs.size() != 1 || node.outputs.size() != 1 || node.inputs[0] < 0)
+    return false;
+  const Shape& in = g.tensors[static_cast<size_t>(node.inputs[0])].shape;
+  std::vector<int64_t> perm = node.attr_ints("perm");
+  if (perm.empty())
+    for (int i = in.rank - 1; i >= 0; --i) perm.push_back(i);  // ONNX's default: reverse the axes
+  if (static_cast<int>(perm.size()) != in.rank) return false;
+  int64_t last = -1;
+  for (int64_t a : perm) {
+    if (a < 0 || a >= in.rank) return false;
+    if (in[static_cast<int>(a)] == 1) continue;
+    if (a < last) return false;
+    last = a;
+  }
+  return true;
+}
+
 }  // namespace
 
 Status remove_identity(Graph& g) {
@@ -34,6 +58,16 @@ Status remove_identity(Graph& g) {
     if (is_zero_pad(g, node)) {
       node.op = OpType::kIdentity;
       node.inputs.resize(1);
+      node.attrs.clear();
+    }
+  for (Node& node : g.nodes)
+    if (is_size1_transpose(g, node)) {
+      const Shape& out = g.tensors[static_cast<size_t>(node.outputs[0])].shape;
+      const std::vector<int64_t> dims(out.dims.begin(), out.dims.begin() + out.rank);
+      const int32_t shape = g.add_constant(unique_tensor_name(g, node.name + "_shape"), DType::kInt64,
+                                           Shape{static_cast<int64_t>(dims.size())}, dims.data());
+      node.op = OpType::kReshape;
+      node.inputs.push_back(shape);
       node.attrs.clear();
     }
   std::vector<uint8_t> remove(g.nodes.size(), 0);

@@ -361,6 +361,25 @@ TEST(ImportBasic, ZeroPadIsRemovedAndARealPadStays) {
   EXPECT_EQ(g->tensors[static_cast<size_t>(g->outputs[0])].shape.to_string(), "1x2x5x6");
 }
 
+// A Transpose that only moves size-1 axes is a Reshape (aliased, no copy);
+// one that reorders two longer axes stays a Transpose. Both outputs keep the
+// values a Transpose gives (the second input feeds the data through).
+TEST(ImportBasic, TransposeOfSize1AxesBecomesReshape) {
+  OnnxBuilder b;
+  b.input("x", {1, 5, 3});
+  auto* t1 = b.node("Transpose", {"x"}, {"t"});
+  OnnxBuilder::attr_ints(t1, "perm", {1, 0, 2});  // [5, 1, 3]: the 1 moves, 5 and 3 keep their order
+  b.node("Relu", {"t"}, {"r"});
+  auto* t2 = b.node("Transpose", {"r"}, {"y"});
+  OnnxBuilder::attr_ints(t2, "perm", {2, 1, 0});  // [3, 1, 5]: 5 and 3 swap
+  b.output("y");
+  auto g = b.import();
+  ASSERT_TRUE(g.ok()) << g.status().to_string();
+  EXPECT_EQ(op_names(*g), (std::vector<std::string>{"Reshape", "Relu", "Transpose"}));
+  EXPECT_EQ(g->tensors[static_cast<size_t>(g->nodes[0].outputs[0])].shape.to_string(), "5x1x3");
+  EXPECT_EQ(g->tensors[static_cast<size_t>(g->outputs[0])].shape.to_string(), "3x1x5");
+}
+
 TEST(ImportBasic, ConstantOfShapeValueBecomesScalarAttrs) {
   OnnxBuilder b;
   b.input("x", {2, 3});
