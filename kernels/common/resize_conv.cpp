@@ -75,13 +75,13 @@ ResizeConv::ResizeConv(const ResizeConvParams& p, const float* w, IsaLevel isa, 
   p_.rows = p_.cols = nullptr;
   vec_ = vec_ops(isa);
   q_floats_ = round16(hw * to);
-  h1_floats_ = round16(p.in_h * c.kernel_h * c.out_w * c.out_c);
+  g_floats_ = round16(c.kernel_w * p.in_w * c.out_c);
   z_floats_ = round16(c.out_w * c.out_c);
   gemm_bytes_ = (plan_.scratch_bytes() + 63) / 64 * 64;
 }
 
 size_t ResizeConv::scratch_bytes() const {
-  return (q_floats_ + h1_floats_ + static_cast<size_t>(threads_) * z_floats_) * sizeof(float) + gemm_bytes_;
+  return (q_floats_ + static_cast<size_t>(threads_) * (g_floats_ + z_floats_)) * sizeof(float) + gemm_bytes_;
 }
 
 // At most two samples per tap along an axis.
@@ -90,11 +90,10 @@ static_assert(ResizeConv::kMaxKernel * 2 == ResizeConv::kMaxTerms);
 void ResizeConv::run(const float* x, const float* residual, float* y, void* scratch, ThreadPool* pool) const {
   const ConvParams& c = p_.conv;
   const int64_t oc = c.out_c, kh = c.kernel_h, kw = c.kernel_w, to = kh * kw * oc;
-  const int64_t hw = p_.in_h * p_.in_w, wo = c.out_w, ho = c.out_h, plane = ho * wo;
+  const int64_t in_w = p_.in_w, hw = p_.in_h * in_w, wo = c.out_w, ho = c.out_h, plane = ho * wo;
   float* q = static_cast<float*>(scratch);
-  float* h1 = q + q_floats_;
-  float* z = h1 + h1_floats_;
-  void* gemm = z + static_cast<size_t>(threads_) * z_floats_;
+  float* slots = q + q_floats_;
+  void* gemm = slots + static_cast<size_t>(threads_) * (g_floats_ + z_floats_);
   const SgemmOperand b{packed_w_.data(), 0, false, true};
   for (int64_t n = 0; n < c.batch; ++n) {
     const float* rn = residual != nullptr ? residual + n * oc * plane : nullptr;
@@ -102,53 +101,53 @@ void ResizeConv::run(const float* x, const float* residual, float* y, void* scra
     // (1) Q[pix][t·O + o] = sum_ci P[ci][pix] · W[o][ci][t]; A = Pᵀ, P being [C][h·w].
     const SgemmOperand a{x + n * c.in_c * hw, hw, true, false};
     sgemm_run(plan_, a, b, q, to, SgemmEpilogue{}, gemm, pool);
-    // (2) h1[(i·kh + ty)·wo + xo][o] = sum_tx sum_(j, wx) wx · Q[i·in_w + j][(ty·kw + tx)·O + o].
-    parallel_for(pool, p_.in_h * kh, [&](int64_t begin, int64_t end) {
-      for (int64_t it = begin; it < end; ++it) {
-        const int64_t i = it / kh, ty = it % kh;
-        for (int64_t xo = 0; xo < wo; ++xo) {
-          const float* src[kMaxTerms];
-          float wt[kMaxTerms];
-          int nt = 0;
-          for (int64_t tx = 0; tx < kw; ++tx) {
-            const auto e = static_cast<size_t>(xo * kw + tx);
-            for (int32_t k = cols_.begin[e]; k < cols_.begin[e + 1]; ++k) {
-              const Term tm = cols_.terms[static_cast<size_t>(k)];
-              src[nt] = q + (i * p_.in_w + tm.src) * to + (ty * kw + tx) * oc;
-              wt[nt++] = tm.w;
-            }
-          }
-          weighted_sum(nt, src, wt, h1 + (it * wo + xo) * oc, oc);
-        }
-      }
-    });
-    // (3) Per output row: z[xo][o] = sum_ty sum_(i, wy) wy · h1[(i·kh + ty)·wo + xo][o]
-    // (whole [wo][O] blocks), then into NCHW with the residual.
-    const int64_t slots = threads_;
-    parallel_for(pool, slots, [&](int64_t begin, int64_t end) {
+    const int64_t t_count = threads_;
+    parallel_for(pool, t_count, [&](int64_t begin, int64_t end) {
       for (int64_t t = begin; t < end; ++t) {
-        float* zt = z + static_cast<size_t>(t) * z_floats_;
-        for (int64_t yo = ho * t / slots; yo < ho * (t + 1) / slots; ++yo) {
-          const float* src[kMaxTerms];
-          float wt[kMaxTerms];
-          int nt = 0;
-          for (int64_t ty = 0; ty < kh; ++ty) {
-            const auto e = static_cast<size_t>(yo * kh + ty);
-            for (int32_t k = rows_.begin[e]; k < rows_.begin[e + 1]; ++k) {
-              const Term tm = rows_.terms[static_cast<size_t>(k)];
-              src[nt] = h1 + (tm.src * kh + ty) * wo * oc;
-              wt[nt++] = tm.w;
+        float* g = slots + static_cast<size_t>(t) * (g_floats_ + z_floats_);
+        float* z = g + g_floats_;
+        for (int64_t yo = ho * t / t_count; yo < ho * (t + 1) / t_count; ++yo) {
+          // (2) The rows first, on the small map: g[tx][j][o] = sum_ty sum_(i, wy) wy ·
+          // Q[i·in_w + j][(ty·kw + tx)·O + o], small enough to stay in L1 for (3).
+          for (int64_t tx = 0; tx < kw; ++tx)
+            for (int64_t j = 0; j < in_w; ++j) {
+              const float* src[kMaxTerms];
+              float wt[kMaxTerms];
+              int nt = 0;
+              for (int64_t ty = 0; ty < kh; ++ty) {
+                const auto e = static_cast<size_t>(yo * kh + ty);
+                for (int32_t k = rows_.begin[e]; k < rows_.begin[e + 1]; ++k) {
+                  const Term tm = rows_.terms[static_cast<size_t>(k)];
+                  src[nt] = q + (tm.src * in_w + j) * to + (ty * kw + tx) * oc;
+                  wt[nt++] = tm.w;
+                }
+              }
+              weighted_sum(nt, src, wt, g + (tx * in_w + j) * oc, oc);
             }
+          // (3) Then the columns: z[xo][o] = sum_tx sum_(j, wx) wx · g[tx][j][o].
+          for (int64_t xo = 0; xo < wo; ++xo) {
+            const float* src[kMaxTerms];
+            float wt[kMaxTerms];
+            int nt = 0;
+            for (int64_t tx = 0; tx < kw; ++tx) {
+              const auto e = static_cast<size_t>(xo * kw + tx);
+              for (int32_t k = cols_.begin[e]; k < cols_.begin[e + 1]; ++k) {
+                const Term tm = cols_.terms[static_cast<size_t>(k)];
+                src[nt] = g + (tx * in_w + tm.src) * oc;
+                wt[nt++] = tm.w;
+              }
+            }
+            weighted_sum(nt, src, wt, z + xo * oc, oc);
           }
-          weighted_sum(nt, src, wt, zt, wo * oc);
+          // (4) Into NCHW with the residual.
           const float* r = rn != nullptr ? rn + yo * wo : nullptr;
           float* dst = yn + yo * wo;
           if (vec_ != nullptr) {
-            vec_->transpose_act(zt, oc, wo, r, dst, plane, ConvActivation::kNone, 0.f, 0.f, 0, oc);
+            vec_->transpose_act(z, oc, wo, r, dst, plane, ConvActivation::kNone, 0.f, 0.f, 0, oc);
           } else {
             for (int64_t o = 0; o < oc; ++o)
               for (int64_t xo = 0; xo < wo; ++xo)
-                dst[o * plane + xo] = zt[xo * oc + o] + (r != nullptr ? r[o * plane + xo] : 0.f);
+                dst[o * plane + xo] = z[xo * oc + o] + (r != nullptr ? r[o * plane + xo] : 0.f);
           }
         }
       }

@@ -11,9 +11,15 @@
 // upsampled map.
 //
 // Run: (1) Q = Pᵀ · [W_t]ᵀ, pixel-major [h·w][taps·O] (packed GEMM, W packed
-// at load); (2) per source row i and tap row t_y, the column samples of every
-// output column x, [x][O]; (3) per output row, the weighted sum of the two
-// source rows of each tap row, [x][O], transposed into NCHW with R added.
+// at load); then per output row, on one thread: (2) the row samples of each
+// tap row, summed on the small map, [t_x][w][O] (L1-sized); (3) from those,
+// the column samples of each tap column, [x][O]; (4) transposed into NCHW
+// with R added. Rows before columns keeps (3), the larger pass, in L1 (the
+// other order streamed a [h][t_y][x][O] intermediate through L2; the time did
+// not move measurably, the scratch shrank). What the four lort_r50_psp
+// branches do cost (~4 ms on two threads) is mostly the GEMM reading its
+// 9.4 MB of float weights per branch from DRAM for a 1..36-pixel map, and the
+// transposes.
 // Every output element is computed the same way whatever the thread count.
 #pragma once
 
@@ -63,7 +69,7 @@ class ResizeConv {
   const VecOps* vec_ = nullptr;
   int threads_ = 1;
   const char* name_ = "resize_conv_f32";
-  size_t q_floats_ = 0, h1_floats_ = 0, z_floats_ = 0, gemm_bytes_ = 0;
+  size_t q_floats_ = 0, g_floats_ = 0, z_floats_ = 0, gemm_bytes_ = 0;  // g, z: per thread
 };
 
 }  // namespace synet
