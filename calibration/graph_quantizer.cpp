@@ -22,9 +22,19 @@ bool is_linear(const Node& n) { return n.op == OpType::kMatMul || n.op == OpType
 // inside the op (attention_op.cpp), never as uint8 tensors of the graph.
 constexpr int kAttnQ = 0, kAttnK = 1;
 
+// A ResizeConv (a PSP branch split off its Conv by the importer) runs its
+// GEMM on the uint8 small map with int8 weights; its output stays float.
+bool resize_conv_quantizable(const Graph& g, const Node& n) {
+  const int32_t w = input_at(n, kW), x = input_at(n, kX);
+  return n.inputs.size() <= 3 && w >= 0 && x >= 0 && g.tensors[static_cast<size_t>(w)].is_constant() &&
+         g.tensors[static_cast<size_t>(w)].dtype == DType::kFloat32 &&
+         g.tensors[static_cast<size_t>(x)].dtype == DType::kFloat32;
+}
+
 bool quantizable(const Graph& g, const Node& n, const std::set<std::string>& keep, bool int8_attention) {
   if (keep.count(n.name)) return false;
   if (n.op == OpType::kConv) return conv_fp32_reason(g, n).empty();
+  if (n.op == OpType::kResizeConv) return resize_conv_quantizable(g, n);
   if (n.op == OpType::kAttention)
     return int8_attention && n.inputs.size() == 3 && n.find_attr("q_scale") == nullptr;
   return is_linear(n) && linear_fp32_reason(g, n).empty();
@@ -79,6 +89,7 @@ std::vector<int32_t> tensors_needing_ranges(const Graph& g, const std::set<std::
       continue;
     }
     add(input_at(n, kX));
+    if (n.op == OpType::kResizeConv) continue;  // float residual and output
     if (is_linear(n)) {
       add(match_linear(g, i, readers).y);  // after the fused bias Add, if any
     } else {
@@ -209,6 +220,26 @@ Expected<Graph> quantize_graph(const Graph& g, const std::map<int32_t, QuantPara
       a.set_attr_float("k_scale", symmetric_scale(pk));
       q.nodes.push_back(std::move(a));
       ++sum.quantized_attention;
+      continue;
+    }
+    if (quant[i] && n.op == OpType::kResizeConv) {
+      // uint8 X, int8 weights per output channel; scale[o] = w_scale[o] · x_scale
+      // turns the int32 sums into the float Q the sampling reads.
+      const int32_t x = input_at(n, kX);
+      SYNET_ASSIGN_OR_RETURN(QuantParams px, params(x));
+      SYNET_ASSIGN_OR_RETURN(int32_t xq, u8_input(x));
+      const TensorInfo& w = g.tensors[static_cast<size_t>(n.inputs[kW])];
+      std::vector<int8_t> wq;
+      std::vector<float> ws;
+      quantize_weights(std::span<const float>(w.as<float>(), static_cast<size_t>(w.shape.numel())), w.shape[0], &wq,
+                       &ws);
+      for (float& v : ws) v *= px.scale;
+      Node rc = n;
+      rc.inputs = {xq, q.add_constant(n.name + "_w_int8", DType::kInt8, w.shape, wq.data()), input_at(n, 2),
+                   q.add_constant(n.name + "_requant_scale", DType::kFloat32, Shape{w.shape[0]}, ws.data())};
+      rc.set_attr_int("x_zero_point", px.zero_point);
+      q.nodes.push_back(std::move(rc));
+      ++sum.quantized_resize_conv;
       continue;
     }
     if (!quant[i]) {

@@ -68,6 +68,7 @@ struct QuantizeSummary {
   std::vector<std::string> fp32_linear;  // "name: reason" for MatMul / Gemm left in FP32
   int quantized_attention = 0;              // fused Attention ops with INT8 scores (Q·Kᵀ)
   std::vector<std::string> fp32_attention;  // "name: reason" for those left in FP32
+  int quantized_resize_conv = 0;             // ResizeConv (PSP branches) with an INT8 GEMM
   int quantize_nodes = 0, dequantize_nodes = 0;
 };
 

@@ -425,6 +425,8 @@ int cmd_calibrate(int argc, char** argv) {
   if (attention > 0)
     std::printf("  and %d of %d attention ops with INT8 scores (Q·Kᵀ; softmax and P·V in FP32)\n",
                 summary.quantized_attention, attention);
+  if (summary.quantized_resize_conv > 0)
+    std::printf("  and %d PSP branch convolution(s) (ResizeConv) with an INT8 GEMM\n", summary.quantized_resize_conv);
   for (const std::string& s : summary.fp32) std::printf("  FP32: %s\n", s.c_str());
   for (const std::string& s : summary.fp32_linear) std::printf("  FP32: %s\n", s.c_str());
   for (const std::string& s : summary.fp32_attention) std::printf("  FP32: %s\n", s.c_str());

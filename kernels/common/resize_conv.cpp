@@ -70,18 +70,46 @@ ResizeConv::ResizeConv(const ResizeConvParams& p, const float* w, IsaLevel isa, 
         b[static_cast<size_t>(ci * to + t * c.out_c + o)] = w[(o * c.in_c + ci) * taps + t];
   packed_w_ = AlignedFloats(plan_.packed_b_floats());
   sgemm_pack_b(plan_, b.data(), to, false, 1.f, packed_w_.data());
+  init_sampling(p, isa);
+  gemm_bytes_ = (plan_.scratch_bytes() + 63) / 64 * 64;
+}
+
+ResizeConv::ResizeConv(const ResizeConvParams& p, const int8_t* w, const float* scale, int32_t x_zp, IsaLevel isa,
+                       const CpuFeatures* cpu, int threads)
+    : p_(p), threads_(std::max(1, threads)) {
+  const ConvParams& c = p.conv;
+  const int64_t taps = c.kernel_h * c.kernel_w, hw = p.in_h * p.in_w, to = taps * c.out_c;
+  qplan_ = qlinear_plan(isa, cpu, hw, to, c.in_c, threads_);
+  // Rows (features) t·O + o = W[o][·][t], each scaled by its output channel's scale.
+  std::vector<int8_t> wf(static_cast<size_t>(to * c.in_c));
+  q_scale_.resize(static_cast<size_t>(to));
+  for (int64_t t = 0; t < taps; ++t)
+    for (int64_t o = 0; o < c.out_c; ++o) {
+      q_scale_[static_cast<size_t>(t * c.out_c + o)] = scale[o];
+      for (int64_t ci = 0; ci < c.in_c; ++ci)
+        wf[static_cast<size_t>((t * c.out_c + o) * c.in_c + ci)] = w[(o * c.in_c + ci) * taps + t];
+    }
+  qweights_ = qlinear_pack_weights(qplan_, wf.data(), c.in_c, x_zp);
+  init_sampling(p, isa);
+  xt_bytes_ = static_cast<size_t>((hw * c.in_c + 63) / 64 * 64);
+  gemm_bytes_ = (qlinear_scratch_bytes(qplan_) + 63) / 64 * 64;
+  name_ = "resize_conv_u8";
+}
+
+void ResizeConv::init_sampling(const ResizeConvParams& p, IsaLevel isa) {
+  const ConvParams& c = p.conv;
   rows_ = make_terms(*p.rows, c.out_h, c.kernel_h, c.stride_h, c.dilation_h, c.pad_top, c.in_h);
   cols_ = make_terms(*p.cols, c.out_w, c.kernel_w, c.stride_w, c.dilation_w, c.pad_left, c.in_w);
   p_.rows = p_.cols = nullptr;
   vec_ = vec_ops(isa);
-  q_floats_ = round16(hw * to);
+  q_floats_ = round16(p.in_h * p.in_w * c.kernel_h * c.kernel_w * c.out_c);
   g_floats_ = round16(c.kernel_w * p.in_w * c.out_c);
   z_floats_ = round16(c.out_w * c.out_c);
-  gemm_bytes_ = (plan_.scratch_bytes() + 63) / 64 * 64;
 }
 
 size_t ResizeConv::scratch_bytes() const {
-  return (q_floats_ + static_cast<size_t>(threads_) * (g_floats_ + z_floats_)) * sizeof(float) + gemm_bytes_;
+  return (q_floats_ + static_cast<size_t>(threads_) * (g_floats_ + z_floats_)) * sizeof(float) + xt_bytes_ +
+         gemm_bytes_;
 }
 
 // At most two samples per tap along an axis.
@@ -89,70 +117,95 @@ static_assert(ResizeConv::kMaxKernel * 2 == ResizeConv::kMaxTerms);
 
 void ResizeConv::run(const float* x, const float* residual, float* y, void* scratch, ThreadPool* pool) const {
   const ConvParams& c = p_.conv;
-  const int64_t oc = c.out_c, kh = c.kernel_h, kw = c.kernel_w, to = kh * kw * oc;
-  const int64_t in_w = p_.in_w, hw = p_.in_h * in_w, wo = c.out_w, ho = c.out_h, plane = ho * wo;
+  const int64_t to = c.kernel_h * c.kernel_w * c.out_c, hw = p_.in_h * p_.in_w, y_item = c.out_c * c.out_h * c.out_w;
   float* q = static_cast<float*>(scratch);
-  float* slots = q + q_floats_;
-  void* gemm = slots + static_cast<size_t>(threads_) * (g_floats_ + z_floats_);
+  void* gemm = q + q_floats_ + static_cast<size_t>(threads_) * (g_floats_ + z_floats_);
   const SgemmOperand b{packed_w_.data(), 0, false, true};
   for (int64_t n = 0; n < c.batch; ++n) {
-    const float* rn = residual != nullptr ? residual + n * oc * plane : nullptr;
-    float* yn = y + n * oc * plane;
     // (1) Q[pix][t·O + o] = sum_ci P[ci][pix] · W[o][ci][t]; A = Pᵀ, P being [C][h·w].
     const SgemmOperand a{x + n * c.in_c * hw, hw, true, false};
     sgemm_run(plan_, a, b, q, to, SgemmEpilogue{}, gemm, pool);
-    const int64_t t_count = threads_;
-    parallel_for(pool, t_count, [&](int64_t begin, int64_t end) {
-      for (int64_t t = begin; t < end; ++t) {
-        float* g = slots + static_cast<size_t>(t) * (g_floats_ + z_floats_);
-        float* z = g + g_floats_;
-        for (int64_t yo = ho * t / t_count; yo < ho * (t + 1) / t_count; ++yo) {
-          // (2) The rows first, on the small map: g[tx][j][o] = sum_ty sum_(i, wy) wy ·
-          // Q[i·in_w + j][(ty·kw + tx)·O + o], small enough to stay in L1 for (3).
-          for (int64_t tx = 0; tx < kw; ++tx)
-            for (int64_t j = 0; j < in_w; ++j) {
-              const float* src[kMaxTerms];
-              float wt[kMaxTerms];
-              int nt = 0;
-              for (int64_t ty = 0; ty < kh; ++ty) {
-                const auto e = static_cast<size_t>(yo * kh + ty);
-                for (int32_t k = rows_.begin[e]; k < rows_.begin[e + 1]; ++k) {
-                  const Term tm = rows_.terms[static_cast<size_t>(k)];
-                  src[nt] = q + (tm.src * in_w + j) * to + (ty * kw + tx) * oc;
-                  wt[nt++] = tm.w;
-                }
-              }
-              weighted_sum(nt, src, wt, g + (tx * in_w + j) * oc, oc);
-            }
-          // (3) Then the columns: z[xo][o] = sum_tx sum_(j, wx) wx · g[tx][j][o].
-          for (int64_t xo = 0; xo < wo; ++xo) {
+    sample(q, residual != nullptr ? residual + n * y_item : nullptr, y + n * y_item, q + q_floats_, pool);
+  }
+}
+
+void ResizeConv::run_u8(const uint8_t* x, const float* residual, float* y, void* scratch, ThreadPool* pool) const {
+  const ConvParams& c = p_.conv;
+  const int64_t to = c.kernel_h * c.kernel_w * c.out_c, hw = p_.in_h * p_.in_w, y_item = c.out_c * c.out_h * c.out_w;
+  float* q = static_cast<float*>(scratch);
+  auto* xt = reinterpret_cast<uint8_t*>(q + q_floats_ + static_cast<size_t>(threads_) * (g_floats_ + z_floats_));
+  void* gemm = xt + xt_bytes_;
+  QgemmEpilogue ep;
+  ep.out = QOutType::kF32;
+  ep.c = q;
+  ep.ldc = to;
+  ep.scale = q_scale_.data();
+  for (int64_t n = 0; n < c.batch; ++n) {
+    // (1) The same Q from P8 (token-major: [pix][C], a transpose of the tiny
+    // map) and the int8 weights, in int32, scaled per column.
+    const uint8_t* xn = x + n * c.in_c * hw;
+    for (int64_t pix = 0; pix < hw; ++pix)
+      for (int64_t ci = 0; ci < c.in_c; ++ci) xt[pix * c.in_c + ci] = xn[ci * hw + pix];
+    qlinear_run(qplan_, qweights_.view, xt, c.in_c, ep, gemm, pool);
+    sample(q, residual != nullptr ? residual + n * y_item : nullptr, y + n * y_item, q + q_floats_, pool);
+  }
+}
+
+void ResizeConv::sample(const float* q, const float* rn, float* yn, float* slots, ThreadPool* pool) const {
+  const ConvParams& c = p_.conv;
+  const int64_t oc = c.out_c, kh = c.kernel_h, kw = c.kernel_w, to = kh * kw * oc;
+  const int64_t in_w = p_.in_w, wo = c.out_w, ho = c.out_h, plane = ho * wo;
+  const int64_t t_count = threads_;
+  parallel_for(pool, t_count, [&](int64_t begin, int64_t end) {
+    for (int64_t t = begin; t < end; ++t) {
+      float* g = slots + static_cast<size_t>(t) * (g_floats_ + z_floats_);
+      float* z = g + g_floats_;
+      for (int64_t yo = ho * t / t_count; yo < ho * (t + 1) / t_count; ++yo) {
+        // (2) The rows first, on the small map: g[tx][j][o] = sum_ty sum_(i, wy) wy ·
+        // Q[i·in_w + j][(ty·kw + tx)·O + o], small enough to stay in L1 for (3).
+        for (int64_t tx = 0; tx < kw; ++tx)
+          for (int64_t j = 0; j < in_w; ++j) {
             const float* src[kMaxTerms];
             float wt[kMaxTerms];
             int nt = 0;
-            for (int64_t tx = 0; tx < kw; ++tx) {
-              const auto e = static_cast<size_t>(xo * kw + tx);
-              for (int32_t k = cols_.begin[e]; k < cols_.begin[e + 1]; ++k) {
-                const Term tm = cols_.terms[static_cast<size_t>(k)];
-                src[nt] = g + (tx * in_w + tm.src) * oc;
+            for (int64_t ty = 0; ty < kh; ++ty) {
+              const auto e = static_cast<size_t>(yo * kh + ty);
+              for (int32_t k = rows_.begin[e]; k < rows_.begin[e + 1]; ++k) {
+                const Term tm = rows_.terms[static_cast<size_t>(k)];
+                src[nt] = q + (tm.src * in_w + j) * to + (ty * kw + tx) * oc;
                 wt[nt++] = tm.w;
               }
             }
-            weighted_sum(nt, src, wt, z + xo * oc, oc);
+            weighted_sum(nt, src, wt, g + (tx * in_w + j) * oc, oc);
           }
-          // (4) Into NCHW with the residual.
-          const float* r = rn != nullptr ? rn + yo * wo : nullptr;
-          float* dst = yn + yo * wo;
-          if (vec_ != nullptr) {
-            vec_->transpose_act(z, oc, wo, r, dst, plane, ConvActivation::kNone, 0.f, 0.f, 0, oc);
-          } else {
-            for (int64_t o = 0; o < oc; ++o)
-              for (int64_t xo = 0; xo < wo; ++xo)
-                dst[o * plane + xo] = z[xo * oc + o] + (r != nullptr ? r[o * plane + xo] : 0.f);
+        // (3) Then the columns: z[xo][o] = sum_tx sum_(j, wx) wx · g[tx][j][o].
+        for (int64_t xo = 0; xo < wo; ++xo) {
+          const float* src[kMaxTerms];
+          float wt[kMaxTerms];
+          int nt = 0;
+          for (int64_t tx = 0; tx < kw; ++tx) {
+            const auto e = static_cast<size_t>(xo * kw + tx);
+            for (int32_t k = cols_.begin[e]; k < cols_.begin[e + 1]; ++k) {
+              const Term tm = cols_.terms[static_cast<size_t>(k)];
+              src[nt] = g + (tx * in_w + tm.src) * oc;
+              wt[nt++] = tm.w;
+            }
           }
+          weighted_sum(nt, src, wt, z + xo * oc, oc);
+        }
+        // (4) Into NCHW with the residual.
+        const float* r = rn != nullptr ? rn + yo * wo : nullptr;
+        float* dst = yn + yo * wo;
+        if (vec_ != nullptr) {
+          vec_->transpose_act(z, oc, wo, r, dst, plane, ConvActivation::kNone, 0.f, 0.f, 0, oc);
+        } else {
+          for (int64_t o = 0; o < oc; ++o)
+            for (int64_t xo = 0; xo < wo; ++xo)
+              dst[o * plane + xo] = z[xo * oc + o] + (r != nullptr ? r[o * plane + xo] : 0.f);
         }
       }
-    });
-  }
+    }
+  });
 }
 
 }  // namespace synet

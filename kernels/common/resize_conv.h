@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/qlinear.h"
 #include "common/sgemm.h"
 #include "platform/cpu_features.h"
 #include "ref/resize_conv_ref.h"
@@ -44,8 +45,16 @@ class ResizeConv {
   // w: [O, C, kh, kw]; p.rows / p.cols are read here and not kept.
   ResizeConv(const ResizeConvParams& p, const float* w, IsaLevel isa, const CpuFeatures* cpu, int threads);
   size_t scratch_bytes() const;
+  // The INT8 form (`synet calibrate`): x uint8 with zero point x_zp, w int8
+  // [O, C, kh, kw], scale[o] = w_scale[o] · x_scale. Q comes from the INT8
+  // linear GEMM (common/qlinear.h, exact in int32, then scaled to float);
+  // the sampling is the float form's. A quarter of the weight bytes, which
+  // is what the GEMM on a 1..36-pixel map waits on.
+  ResizeConv(const ResizeConvParams& p, const int8_t* w, const float* scale, int32_t x_zp, IsaLevel isa,
+             const CpuFeatures* cpu, int threads);
   // x [batch, C, in_h, in_w]; residual null or Y's shape; scratch 64-byte aligned.
   void run(const float* x, const float* residual, float* y, void* scratch, ThreadPool* pool) const;
+  void run_u8(const uint8_t* x, const float* residual, float* y, void* scratch, ThreadPool* pool) const;
   const char* name() const { return name_; }
 
  private:
@@ -59,12 +68,19 @@ class ResizeConv {
     std::vector<int32_t> begin;
     std::vector<Term> terms;
   };
+  void init_sampling(const ResizeConvParams& p, IsaLevel isa);
+  // Steps (2)-(4) for one batch item from Q; slots: the per-thread scratch.
+  void sample(const float* q, const float* residual, float* y, float* slots, ThreadPool* pool) const;
   static AxisTerms make_terms(const ResizeAxisTable& t, int64_t out, int64_t taps, int64_t stride, int64_t dilation,
                               int64_t pad, int64_t resized);
 
   ResizeConvParams p_;
   SgemmPlan plan_;
   AlignedFloats packed_w_;  // B = [C][taps·O], packed
+  QgemmPlan qplan_;
+  QlinearWeights qweights_;     // rows t·O + o, packed
+  std::vector<float> q_scale_;  // per row
+  size_t xt_bytes_ = 0;
   AxisTerms rows_, cols_;
   const VecOps* vec_ = nullptr;
   int threads_ = 1;

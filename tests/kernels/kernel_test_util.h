@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <ostream>
 #include <random>
@@ -89,6 +90,14 @@ struct OpHarness {
     data.push_back(std::move(v));
     if (constant) t->data = reinterpret_cast<const std::byte*>(data.back().data());
     ins.push_back(std::move(t));
+  }
+  // An input of another dtype (the INT8 ops' uint8 / int8): its bytes are
+  // kept in a float vector, which only stores them.
+  void add_bytes(const Shape& s, DType dtype, const void* bytes, size_t nbytes, bool constant) {
+    std::vector<float> v((nbytes + sizeof(float) - 1) / sizeof(float));
+    std::memcpy(v.data(), bytes, nbytes);
+    add(s, std::move(v), constant);
+    ins.back()->dtype = dtype;
   }
   // infer + create(config) + run; returns the output and the kernel's name.
   std::vector<float> run(IsaLevel isa, int threads, std::string* kernel_name) {

@@ -59,6 +59,27 @@ float max_abs(const std::vector<float>& v) {
   return m;
 }
 
+// The INT8 form: X uint8 (zero point zp), W int8, scale [O].
+OpHarness make_u8(const Geometry& g, uint32_t seed, int32_t zp) {
+  OpHarness h = make(g, seed);
+  std::mt19937 rng(seed + 1000);
+  std::uniform_int_distribution<int> u8(0, 255), s8(-127, 127);
+  std::vector<uint8_t> x(static_cast<size_t>(g.batch * g.c * g.h * g.w));
+  for (auto& v : x) v = static_cast<uint8_t>(u8(rng));
+  std::vector<int8_t> w(static_cast<size_t>(g.o * g.c * g.kh * g.kw));
+  for (auto& v : w) v = static_cast<int8_t>(s8(rng));
+  std::vector<float> scale(static_cast<size_t>(g.o));
+  for (auto& v : scale) v = std::uniform_real_distribution<float>(1e-4f, 2e-3f)(rng);
+  OpHarness q;
+  q.node = h.node;
+  q.node.set_attr_int("x_zero_point", zp);
+  q.add_bytes(Shape{g.batch, g.c, g.h, g.w}, DType::kUint8, x.data(), x.size(), false);
+  q.add_bytes(Shape{g.o, g.c, g.kh, g.kw}, DType::kInt8, w.data(), w.size(), true);
+  q.add(h.ins[2]->shape, h.data[2], false);  // g.residual must be set: scale is input 3
+  q.add(Shape{g.o}, scale, true);
+  return q;
+}
+
 class ResizeConvKernels : public ::testing::TestWithParam<IsaLevel> {};
 
 void expect_matches_reference(const Geometry& g, uint32_t seed, IsaLevel isa, int threads) {
@@ -137,6 +158,39 @@ TEST_P(ResizeConvKernels, ThreadCountDoesNotChangeTheResult) {
   const std::vector<float> three = b.run(GetParam(), 3, &name);
   ASSERT_EQ(one.size(), three.size());
   for (size_t i = 0; i < one.size(); ++i) ASSERT_EQ(one[i], three[i]) << i;
+}
+
+// The INT8 form against its reference (dequantized operands, then resize and
+// convolve): the int32 sums are exact, so what differs is the float rounding
+// of the scaling and the sampling.
+TEST_P(ResizeConvKernels, Int8FormMatchesReference) {
+  std::mt19937 rng(11);
+  auto pick = [&](int64_t lo, int64_t hi) { return std::uniform_int_distribution<int64_t>(lo, hi)(rng); };
+  for (uint32_t trial = 0; trial < 20; ++trial) {
+    Geometry g;
+    g.c = pick(1, 70);
+    g.o = pick(1, 37);
+    g.h = pick(1, 6);
+    g.w = pick(1, 6);
+    g.rh = pick(g.h, 17);
+    g.rw = pick(g.w, 21);
+    g.stride = pick(1, 2);
+    g.dilation = pick(1, 2);
+    g.pad_b = g.pad_r = g.dilation;
+    g.pad_t = g.pad_l = g.dilation;
+    g.mode = pick(0, 1) == 0 ? "nearest" : "linear";
+    g.residual = true;
+    const auto zp = static_cast<int32_t>(pick(0, 255));
+    SCOPED_TRACE(testing::Message() << "trial " << trial << ", zp " << zp);
+    std::string ref_name, fast_name;
+    OpHarness a = make_u8(g, 200 + trial, zp), b = make_u8(g, 200 + trial, zp);
+    const std::vector<float> ref = a.run(IsaLevel::kScalar, 1, &ref_name);
+    const std::vector<float> fast = b.run(GetParam(), static_cast<int>(pick(1, 3)), &fast_name);
+    ASSERT_EQ(ref_name, "resize_conv_u8_ref");
+    ASSERT_EQ(fast_name, "resize_conv_u8");
+    const float tol = 2e-5f * (1.f + max_abs(ref));
+    for (size_t i = 0; i < ref.size(); ++i) ASSERT_NEAR(fast[i], ref[i], tol) << i;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Isa, ResizeConvKernels, ::testing::ValuesIn(test::runnable_isas(false)),

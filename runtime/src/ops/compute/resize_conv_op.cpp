@@ -9,6 +9,9 @@
 //            resize_scales [sH, sW] (the scales its coordinates use); the
 //            Conv's kernel_shape / pads / strides / dilations over the
 //            resized map (group 1, explicit pads).
+// The INT8 form (`synet calibrate`): X uint8 with attribute x_zero_point, W
+// int8 (constant), input 3 scale float [O] (constant) = w_scale[o] · x_scale;
+// the output stays float (the GEMM's int32 sums are scaled, then sampled).
 #include <cmath>
 #include <memory>
 #include <string>
@@ -28,13 +31,15 @@ namespace {
 
 struct ResizeConvSpec {
   ResizeConvParams p;
+  bool int8 = false;
+  int32_t x_zp = 0;
   ResizeCoord coord = ResizeCoord::kHalfPixel;
   ResizeNearest nearest = ResizeNearest::kRoundPreferFloor;
   float scale_h = 1.f, scale_w = 1.f;
 };
 
 Expected<ResizeConvSpec> parse_resize_conv(const NodeView& v) {
-  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 3, 1, 1));
+  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 4, 1, 1));
   SYNET_RETURN_IF_ERROR(check_attrs(v, {{"mode", AttrType::kString},
                                         {"coordinate_transformation_mode", AttrType::kString},
                                         {"nearest_mode", AttrType::kString},
@@ -43,11 +48,27 @@ Expected<ResizeConvSpec> parse_resize_conv(const NodeView& v) {
                                         {"kernel_shape", AttrType::kInts},
                                         {"pads", AttrType::kInts},
                                         {"strides", AttrType::kInts},
-                                        {"dilations", AttrType::kInts}}));
-  SYNET_RETURN_IF_ERROR(require_float(v, 0, "X"));
-  SYNET_RETURN_IF_ERROR(require_float(v, 1, "W"));
-  SYNET_RETURN_IF_ERROR(optional_float(v, 2, "residual"));
+                                        {"dilations", AttrType::kInts},
+                                        {"x_zero_point", AttrType::kInt}}));
   ResizeConvSpec s;
+  s.int8 = v.input(0) != nullptr && v.input(0)->dtype == DType::kUint8;
+  if (s.int8) {
+    SYNET_RETURN_IF_ERROR(require_input(v, 0, "X", DType::kUint8));
+    SYNET_RETURN_IF_ERROR(require_input(v, 1, "W", DType::kInt8));
+    SYNET_RETURN_IF_ERROR(require_float(v, 3, "scale"));
+    const int64_t zp = v.node.attr_int("x_zero_point", 0);
+    if (zp < 0 || zp > 255)
+      return InvalidModel(cat(v.where(), "attribute 'x_zero_point' = ", zp, " must be in [0, 255]"));
+    s.x_zp = static_cast<int32_t>(zp);
+    if (!v.input(1)->is_constant() || !v.input(3)->is_constant())
+      return InvalidModel(cat(v.where(), "the INT8 form needs constant W and scale"));
+  } else {
+    SYNET_RETURN_IF_ERROR(require_float(v, 0, "X"));
+    SYNET_RETURN_IF_ERROR(require_float(v, 1, "W"));
+    if (v.input(3) != nullptr)
+      return InvalidModel(cat(v.where(), "input 3 (scale) belongs to the INT8 form (uint8 X)"));
+  }
+  SYNET_RETURN_IF_ERROR(optional_float(v, 2, "residual"));
   ResizeConvParams& p = s.p;
   SYNET_RETURN_IF_ERROR(parse_resize_modes(v, &p.mode, &s.coord, &s.nearest));
   const Shape& xs = v.input(0)->shape;
@@ -95,6 +116,9 @@ Expected<ResizeConvSpec> parse_resize_conv(const NodeView& v) {
   if (const TensorInfo* r = v.input(2); r != nullptr && r->shape != ys)
     return InvalidModel(cat(v.where(), "input 2 (residual) '", r->name, "' has shape ", r->shape.to_string(),
                             "; it must equal the output shape ", ys.to_string()));
+  if (const TensorInfo* sc = v.input(3); sc != nullptr && (sc->shape.rank != 1 || sc->shape[0] != c.out_c))
+    return InvalidModel(cat(v.where(), "input 3 (scale) has shape ", sc->shape.to_string(), "; expected [", c.out_c,
+                            "]"));
   return s;
 }
 
@@ -131,18 +155,61 @@ class ResizeConvRefKernel final : public Kernel {
   ResizeConvParams p_;
 };
 
+// The INT8 form on the reference: (x - x_zero_point) and w · scale[o] as
+// floats, then resize and convolve. The same products as the INT8 GEMM's,
+// summed in float.
+class ResizeConvU8RefKernel final : public Kernel {
+ public:
+  ResizeConvU8RefKernel(const ResizeConvSpec& s, const int8_t* w, const float* scale) : tables_(s), s_(s) {
+    s_.p.rows = &tables_.rows;
+    s_.p.cols = &tables_.cols;
+    const ConvParams& c = s.p.conv;
+    const int64_t per = c.in_c * c.kernel_h * c.kernel_w;
+    w_.resize(static_cast<size_t>(c.out_c * per));
+    for (int64_t o = 0; o < c.out_c; ++o)
+      for (int64_t k = 0; k < per; ++k)
+        w_[static_cast<size_t>(o * per + k)] = static_cast<float>(w[o * per + k]) * scale[o];
+  }
+  ResizeConvU8RefKernel(const ResizeConvU8RefKernel&) = delete;
+  ResizeConvU8RefKernel& operator=(const ResizeConvU8RefKernel&) = delete;
+  const char* name() const override { return "resize_conv_u8_ref"; }
+  size_t scratch_bytes() const override {
+    return (x_floats() + resize_conv_ref_scratch_floats(s_.p)) * sizeof(float);
+  }
+  Status run(const KernelArgs& a) override {
+    auto* xf = static_cast<float*>(a.scratch);
+    const uint8_t* x = a.inputs[0].as<const uint8_t>();
+    for (size_t i = 0; i < x_floats(); ++i) xf[i] = static_cast<float>(static_cast<int32_t>(x[i]) - s_.x_zp);
+    resize_conv_f32_ref(s_.p, xf, w_.data(), residual_of(a), a.outputs[0].as<float>(), xf + x_floats(), a.pool);
+    return {};
+  }
+
+ private:
+  size_t x_floats() const {
+    return static_cast<size_t>(s_.p.conv.batch * s_.p.conv.in_c * s_.p.in_h * s_.p.in_w);
+  }
+  ResizeTables tables_;
+  ResizeConvSpec s_;
+  std::vector<float> w_;
+};
+
 class ResizeConvKernel final : public Kernel {
  public:
-  explicit ResizeConvKernel(ResizeConv rc) : rc_(std::move(rc)), name_(rc_.name()) {}
+  ResizeConvKernel(ResizeConv rc, bool u8) : rc_(std::move(rc)), u8_(u8), name_(rc_.name()) {}
   const char* name() const override { return name_.c_str(); }
   size_t scratch_bytes() const override { return rc_.scratch_bytes(); }
   Status run(const KernelArgs& a) override {
-    rc_.run(a.inputs[0].as<const float>(), residual_of(a), a.outputs[0].as<float>(), a.scratch, a.pool);
+    if (u8_) {
+      rc_.run_u8(a.inputs[0].as<const uint8_t>(), residual_of(a), a.outputs[0].as<float>(), a.scratch, a.pool);
+    } else {
+      rc_.run(a.inputs[0].as<const float>(), residual_of(a), a.outputs[0].as<float>(), a.scratch, a.pool);
+    }
     return {};
   }
 
  private:
   ResizeConv rc_;
+  bool u8_;
   std::string name_;
 };
 
@@ -158,17 +225,29 @@ Status resize_conv_infer(const NodeView& v) {
 Expected<std::unique_ptr<Kernel>> resize_conv_create(const NodeView& v, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(ResizeConvSpec s, parse_resize_conv(v));
   const TensorInfo* w = v.input(1);
+  const bool too_wide = s.p.conv.kernel_h > ResizeConv::kMaxKernel || s.p.conv.kernel_w > ResizeConv::kMaxKernel;
+  if (s.int8) {
+    const float* scale = v.input(3)->as<float>();
+    if (config.isa == IsaLevel::kScalar || too_wide)
+      return make_kernel<ResizeConvU8RefKernel>(s, w->as<int8_t>(), scale);
+    ResizeTables t(s);
+    ResizeConvParams p = s.p;
+    p.rows = &t.rows;
+    p.cols = &t.cols;
+    return make_kernel<ResizeConvKernel>(
+        ResizeConv(p, w->as<int8_t>(), scale, s.x_zp, config.isa, config.cpu, config.num_threads), true);
+  }
   // The factorised kernel packs W at load; kScalar and a W computed at run
   // time take the reference (resize, then convolve), as do kernels wider than
   // the fast one's fixed term arrays.
-  if (config.isa == IsaLevel::kScalar || !w->is_constant() || w->data == nullptr ||
-      s.p.conv.kernel_h > ResizeConv::kMaxKernel || s.p.conv.kernel_w > ResizeConv::kMaxKernel)
+  if (config.isa == IsaLevel::kScalar || !w->is_constant() || w->data == nullptr || too_wide)
     return make_kernel<ResizeConvRefKernel>(s);
   ResizeTables t(s);
   ResizeConvParams p = s.p;
   p.rows = &t.rows;
   p.cols = &t.cols;
-  return make_kernel<ResizeConvKernel>(ResizeConv(p, w->as<float>(), config.isa, config.cpu, config.num_threads));
+  return make_kernel<ResizeConvKernel>(ResizeConv(p, w->as<float>(), config.isa, config.cpu, config.num_threads),
+                                       false);
 }
 
 // What the factorised kernel multiplies: the GEMM on the small map plus the
