@@ -5,7 +5,7 @@ gtest_discover_tests(synet_calibration_tests TEST_PREFIX "calib." DISCOVERY_TIME
 
 if(TARGET synet_quantizer)
   add_executable(synet_quantizer_tests graph_quantizer_linear_test.cpp graph_quantizer_maxpool_test.cpp
-                                       graph_quantizer_attention_test.cpp
+                                       graph_quantizer_attention_test.cpp graph_quantizer_resize_conv_test.cpp
                                        quantize_concat_test.cpp)
   target_link_libraries(synet_quantizer_tests PRIVATE synet_quantizer GTest::gtest_main)
   synet_set_warnings(synet_quantizer_tests)
