@@ -110,6 +110,42 @@ void ukernel_8x48(int64_t kc, const float* a, const float* b, float* c, int64_t 
   store_tile<kMr, 3>(acc, c, ldc, m, n, accumulate, ep);
 }
 
+// A raw activation panel of 8 rows as [k][8], 8 k at a time by an 8 x 8
+// register transpose (unpack, shuffle, 128-bit permute) instead of the
+// portable loop's 64 scalar moves; each thread packs all of A for its share
+// of N, 5 % of a ViT linear layer's time on two threads.
+void pack_a_8(const float* a, int64_t lda, int64_t kc, float* d) {
+  int64_t p = 0;
+  for (; p + 8 <= kc; p += 8) {
+    __m256 r[8];
+#pragma GCC unroll 8
+    for (int i = 0; i < 8; ++i) r[i] = _mm256_loadu_ps(a + i * lda + p);
+    const __m256 t0 = _mm256_unpacklo_ps(r[0], r[1]), t1 = _mm256_unpackhi_ps(r[0], r[1]);
+    const __m256 t2 = _mm256_unpacklo_ps(r[2], r[3]), t3 = _mm256_unpackhi_ps(r[2], r[3]);
+    const __m256 t4 = _mm256_unpacklo_ps(r[4], r[5]), t5 = _mm256_unpackhi_ps(r[4], r[5]);
+    const __m256 t6 = _mm256_unpacklo_ps(r[6], r[7]), t7 = _mm256_unpackhi_ps(r[6], r[7]);
+    const __m256 u0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+    const __m256 u1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+    const __m256 u2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+    const __m256 u3 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+    const __m256 u4 = _mm256_shuffle_ps(t4, t6, _MM_SHUFFLE(1, 0, 1, 0));
+    const __m256 u5 = _mm256_shuffle_ps(t4, t6, _MM_SHUFFLE(3, 2, 3, 2));
+    const __m256 u6 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(1, 0, 1, 0));
+    const __m256 u7 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(3, 2, 3, 2));
+    float* o = d + p * 8;
+    _mm256_storeu_ps(o + 0, _mm256_permute2f128_ps(u0, u4, 0x20));
+    _mm256_storeu_ps(o + 8, _mm256_permute2f128_ps(u1, u5, 0x20));
+    _mm256_storeu_ps(o + 16, _mm256_permute2f128_ps(u2, u6, 0x20));
+    _mm256_storeu_ps(o + 24, _mm256_permute2f128_ps(u3, u7, 0x20));
+    _mm256_storeu_ps(o + 32, _mm256_permute2f128_ps(u0, u4, 0x31));
+    _mm256_storeu_ps(o + 40, _mm256_permute2f128_ps(u1, u5, 0x31));
+    _mm256_storeu_ps(o + 48, _mm256_permute2f128_ps(u2, u6, 0x31));
+    _mm256_storeu_ps(o + 56, _mm256_permute2f128_ps(u3, u7, 0x31));
+  }
+  for (; p < kc; ++p)
+    for (int i = 0; i < 8; ++i) d[p * 8 + i] = a[i * lda + p];
+}
+
 // gemm_f32_12x32__avx512, for narrow N (late ResNet stages: 7x7 = 49 or
 // 14x14 = 196 pixels, where 48-wide panels would be half padding): 12 rows x
 // 2 zmm = 24 accumulators. Per k: 2 B loads + 12 broadcasts feed 24 FMAs, a
@@ -148,7 +184,7 @@ const SgemmUkernel& sgemm_ukernel_avx512_narrow() {
 }
 
 const SgemmUkernel& sgemm_ukernel_avx512() {
-  static const SgemmUkernel k{ukernel_8x48, kMr, kNr, "gemm_f32_8x48__avx512"};
+  static const SgemmUkernel k{ukernel_8x48, kMr, kNr, "gemm_f32_8x48__avx512", pack_a_8};
   return k;
 }
 

@@ -41,7 +41,7 @@ bool pack_full_panel(const float* a, int64_t lda, int64_t kc, int mr, float* d) 
 // Packs rows [row0, row0+rows) x k [k0, k0+kc) of A into MR-row panels
 // ([k][MR] each, `panel_stride` floats apart), zero past row M.
 void pack_a_range(const float* a, int64_t lda, bool trans, int64_t m, int64_t row0, int64_t rows, int64_t k0,
-                  int64_t kc, int mr, int64_t panel_stride, float* dst) {
+                  int64_t kc, int mr, int64_t panel_stride, float* dst, SgemmPackAFn fast) {
   for (int64_t r = 0; r < rows; r += mr) {
     float* d = dst + (r / mr) * panel_stride;
     const int64_t i0 = row0 + r;
@@ -54,6 +54,8 @@ void pack_a_range(const float* a, int64_t lda, bool trans, int64_t m, int64_t ro
         for (int i = 0; i < valid; ++i) dp[i] = s[i];
         for (int i = valid; i < mr; ++i) dp[i] = 0.f;
       }
+    } else if (valid == mr && fast != nullptr) {
+      fast(a + i0 * lda + k0, lda, kc, d);  // the kernel set's register transpose
     } else if (valid == mr && pack_full_panel(a + i0 * lda + k0, lda, kc, mr, d)) {
       // Interior panel: done by the fixed-MR transpose.
     } else {
@@ -150,7 +152,8 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
         a_stride = k * mr;
       } else {
         a_stride = kc * mr;
-        pack_a_range(a.data, a.ld, a.trans, m, pm0 * mr, (pm1 - pm0) * mr, k0, kc, mr, a_stride, buf_a);
+        pack_a_range(a.data, a.ld, a.trans, m, pm0 * mr, (pm1 - pm0) * mr, k0, kc, mr, a_stride, buf_a,
+                     plan.uk.pack_a);
         a_base = buf_a;
       }
       for (int64_t q = q0; q < q1; ++q) {
@@ -283,7 +286,7 @@ SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n,
 
 void sgemm_pack_a(const SgemmPlan& plan, const float* a, int64_t lda, bool trans, float* dst) {
   pack_a_range(a, lda, trans, plan.m, 0, round_up(plan.m, plan.uk.mr), 0, plan.k, plan.uk.mr, plan.k * plan.uk.mr,
-               dst);
+               dst, plan.uk.pack_a);
 }
 
 void sgemm_pack_b(const SgemmPlan& plan, const float* b, int64_t ldb, bool trans, float scale, float* dst) {

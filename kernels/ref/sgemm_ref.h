@@ -46,10 +46,15 @@ struct SgemmTileEpilogue {
 using SgemmUkernelFn = void (*)(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n,
                                 bool accumulate, const SgemmTileEpilogue* ep, const float* a_next);
 
+// Packs one full MR-row panel of row-major A (rows a + i·lda, k [0, kc)) as
+// [k][MR]: the per-run packing of raw activations (a ViT's linear layers).
+using SgemmPackAFn = void (*)(const float* a, int64_t lda, int64_t kc, float* d);
+
 struct SgemmUkernel {
   SgemmUkernelFn fn = nullptr;
   int mr = 0, nr = 0;
   const char* name = "";  // gemm_f32_<MR>x<NR>__<isa>, as in profiles
+  SgemmPackAFn pack_a = nullptr;  // optional; the driver's portable loop otherwise
 };
 
 // Straightforward triple loop (float accumulation in k order): the ground
