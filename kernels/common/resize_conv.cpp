@@ -11,24 +11,42 @@ namespace {
 
 size_t round16(int64_t n) { return static_cast<size_t>((n + 15) / 16 * 16); }
 
-// d[0, n) = sum_k w[k] · s[k][0, n), in blocks held in registers, so d is
-// written once instead of once per term (the terms are a tap row's or
-// column's up to two samples each; d is up to a [40][512] row, from L2).
-void weighted_sum(int nt, const float* const* s, const float* w, float* d, int64_t n) {
-  constexpr int64_t kBlock = 16;
-  int64_t j = 0;
-  for (; j + kBlock <= n; j += kBlock) {
-    float acc[kBlock] = {};
-    for (int k = 0; k < nt; ++k)
-      for (int64_t l = 0; l < kBlock; ++l) acc[l] += w[k] * s[k][j + l];
-    for (int64_t l = 0; l < kBlock; ++l) d[j + l] = acc[l];
+// The samples one output element sums: source rows s[k] with weights w[k].
+// write() forms d[0, n) = sum_k w[k] · s[k][0, n) in blocks held in
+// registers, so d is written once instead of once per term (d is up to a
+// [40][512] row, from L2).
+template <int kMax>
+struct TermList {
+  const float* s[kMax];
+  float w[kMax];
+  int n = 0;
+
+  // The samples of entry e (output position x tap) of an axis table; src_of
+  // maps a source index to its row.
+  template <class Terms, class SrcOf>
+  void add(const Terms& a, size_t e, SrcOf src_of) {
+    for (int32_t k = a.begin[e]; k < a.begin[e + 1]; ++k) {
+      s[n] = src_of(a.terms[static_cast<size_t>(k)].src);
+      w[n++] = a.terms[static_cast<size_t>(k)].w;
+    }
   }
-  for (; j < n; ++j) {
-    float acc = 0.f;
-    for (int k = 0; k < nt; ++k) acc += w[k] * s[k][j];
-    d[j] = acc;
+
+  void write(float* d, int64_t len) const {
+    constexpr int64_t kBlock = 16;
+    int64_t j = 0;
+    for (; j + kBlock <= len; j += kBlock) {
+      float acc[kBlock] = {};
+      for (int k = 0; k < n; ++k)
+        for (int64_t l = 0; l < kBlock; ++l) acc[l] += w[k] * s[k][j + l];
+      for (int64_t l = 0; l < kBlock; ++l) d[j + l] = acc[l];
+    }
+    for (; j < len; ++j) {
+      float acc = 0.f;
+      for (int k = 0; k < n; ++k) acc += w[k] * s[k][j];
+      d[j] = acc;
+    }
   }
-}
+};
 
 }  // namespace
 
@@ -165,33 +183,18 @@ void ResizeConv::sample(const float* q, const float* rn, float* yn, float* slots
         // Q[i·in_w + j][(ty·kw + tx)·O + o], small enough to stay in L1 for (3).
         for (int64_t tx = 0; tx < kw; ++tx)
           for (int64_t j = 0; j < in_w; ++j) {
-            const float* src[kMaxTerms];
-            float wt[kMaxTerms];
-            int nt = 0;
-            for (int64_t ty = 0; ty < kh; ++ty) {
-              const auto e = static_cast<size_t>(yo * kh + ty);
-              for (int32_t k = rows_.begin[e]; k < rows_.begin[e + 1]; ++k) {
-                const Term tm = rows_.terms[static_cast<size_t>(k)];
-                src[nt] = q + (tm.src * in_w + j) * to + (ty * kw + tx) * oc;
-                wt[nt++] = tm.w;
-              }
-            }
-            weighted_sum(nt, src, wt, g + (tx * in_w + j) * oc, oc);
+            TermList<kMaxTerms> sum;
+            for (int64_t ty = 0; ty < kh; ++ty)
+              sum.add(rows_, static_cast<size_t>(yo * kh + ty),
+                      [&](int32_t i) { return q + (i * in_w + j) * to + (ty * kw + tx) * oc; });
+            sum.write(g + (tx * in_w + j) * oc, oc);
           }
         // (3) Then the columns: z[xo][o] = sum_tx sum_(j, wx) wx · g[tx][j][o].
         for (int64_t xo = 0; xo < wo; ++xo) {
-          const float* src[kMaxTerms];
-          float wt[kMaxTerms];
-          int nt = 0;
-          for (int64_t tx = 0; tx < kw; ++tx) {
-            const auto e = static_cast<size_t>(xo * kw + tx);
-            for (int32_t k = cols_.begin[e]; k < cols_.begin[e + 1]; ++k) {
-              const Term tm = cols_.terms[static_cast<size_t>(k)];
-              src[nt] = g + (tx * in_w + tm.src) * oc;
-              wt[nt++] = tm.w;
-            }
-          }
-          weighted_sum(nt, src, wt, z + xo * oc, oc);
+          TermList<kMaxTerms> sum;
+          for (int64_t tx = 0; tx < kw; ++tx)
+            sum.add(cols_, static_cast<size_t>(xo * kw + tx), [&](int32_t j) { return g + (tx * in_w + j) * oc; });
+          sum.write(z + xo * oc, oc);
         }
         // (4) Into NCHW with the residual.
         const float* r = rn != nullptr ? rn + yo * wo : nullptr;

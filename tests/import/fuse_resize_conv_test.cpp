@@ -18,7 +18,6 @@
 #include <string>
 #include <vector>
 
-#include "deploy/deploy_writer.h"
 #include "onnx_test_util.h"
 #include "passes.h"
 #include "synet/synet.h"
@@ -506,29 +505,11 @@ TEST(FuseResizeConv, DeployFileRunsInSessionOnEveryKernelSet) {
   auto fused = b.import();
   ASSERT_TRUE(fused.ok()) << fused.status().to_string();
   ASSERT_EQ(count(*fused, OpType::kResizeConv), 3u);
-  auto bytes = serialize_deploy_file(*fused);
-  ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
-  AlignedBuffer file(bytes->size());
-  std::memcpy(file.data(), bytes->data(), bytes->size());
-  auto model = Model::from_buffer(std::span<const std::byte>(file.data(), file.size()));
-  ASSERT_TRUE(model.ok()) << model.status().to_string();
   for (const char* isa : {"scalar", ""}) {
     SCOPED_TRACE(*isa ? isa : "best");
-    SessionOptions opt;
-    opt.num_threads = 2;
-    opt.isa = isa;
-    auto session = Session::create(*model, opt);
-    ASSERT_TRUE(session.ok()) << session.status().to_string();
-    for (const auto& [name, data] : in) {
-      auto view = (*session)->input(name);
-      ASSERT_TRUE(view.ok());
-      std::memcpy(view->ptr, data.data(), data.size() * sizeof(float));
-    }
-    ASSERT_TRUE((*session)->run().ok());
-    auto out = (*session)->output("y");
-    ASSERT_TRUE(out.ok());
-    ASSERT_EQ(static_cast<size_t>(out->numel()), want[0].size());
-    expect_close(std::vector<float>(out->data<float>(), out->data<float>() + out->numel()), want[0]);
+    const std::vector<float> out = testing::run_deployed(*fused, in, isa, "y");
+    ASSERT_EQ(out.size(), want[0].size());
+    expect_close(out, want[0]);
   }
 }
 

@@ -4,13 +4,19 @@
 #include <cstddef>
 #include <cstring>
 #include <initializer_list>
+#include <map>
+#include <span>
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
+
 #include <onnx/onnx_pb.h>
 
+#include "deploy/deploy_writer.h"
 #include "onnx_import.h"
 #include "ops/op_def.h"
+#include "synet/synet.h"
 
 namespace synet::testing {
 
@@ -126,6 +132,38 @@ class OnnxBuilder {
 
   onnx::ModelProto model_;
 };
+
+// `g` through a deploy file and a Session (so kernels get their scratch from
+// the planned arena), on 2 threads with kernel set `isa` ("" = the best
+// here): output `out` for inputs by name; empty after a failed expectation.
+inline std::vector<float> run_deployed(const Graph& g, const std::map<std::string, std::vector<float>>& in,
+                                       const char* isa, const std::string& out) {
+  auto bytes = serialize_deploy_file(g);
+  EXPECT_TRUE(bytes.ok()) << bytes.status().to_string();
+  if (!bytes.ok()) return {};
+  AlignedBuffer file(bytes->size());
+  std::memcpy(file.data(), bytes->data(), bytes->size());
+  auto model = Model::from_buffer(std::span<const std::byte>(file.data(), file.size()));
+  EXPECT_TRUE(model.ok()) << model.status().to_string();
+  if (!model.ok()) return {};
+  SessionOptions opt;
+  opt.num_threads = 2;
+  opt.isa = isa;
+  auto session = Session::create(*model, opt);
+  EXPECT_TRUE(session.ok()) << session.status().to_string();
+  if (!session.ok()) return {};
+  for (const auto& [name, data] : in) {
+    auto view = (*session)->input(name);
+    EXPECT_TRUE(view.ok()) << name;
+    if (!view.ok()) return {};
+    std::memcpy(view->ptr, data.data(), data.size() * sizeof(float));
+  }
+  EXPECT_TRUE((*session)->run().ok());
+  auto y = (*session)->output(out);
+  EXPECT_TRUE(y.ok()) << out;
+  if (!y.ok()) return {};
+  return std::vector<float>(y->data<float>(), y->data<float>() + y->numel());
+}
 
 inline bool ops_available(std::initializer_list<OpType> ops) {
   for (OpType op : ops)
