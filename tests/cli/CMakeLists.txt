@@ -160,7 +160,8 @@ add_test(NAME cli_calibrate_int8 COMMAND sh -c
    awk '/INT8 vs FP32/ { for (i = 1; i <= NF; ++i) if ($i == \"cosine\") c = $(i + 1) } END { exit !(c >= 0.9999) }' cal.txt && \
    $<TARGET_FILE:synet> inspect color_int8.synet | grep -q QConv && \
    $<TARGET_FILE:synet> calibrate ${BUNDLED}/lort_tiny.onnx --images frames --method entropy -o tiny_int8.synet > tiny.txt && cat tiny.txt && \
-   grep -q '13 of 13 convolutions in INT8' tiny.txt && $<TARGET_FILE:synet> bench tiny_int8.synet --runs 3 > /dev/null && \
+   grep -q '13 of 13 convolutions in INT8' tiny.txt && grep -q '4 PSP branch convolution(s) (ResizeConv) with an INT8 GEMM' tiny.txt && \
+   $<TARGET_FILE:synet> bench tiny_int8.synet --runs 3 > /dev/null && $<TARGET_FILE:synet_alloc_count_test> tiny_int8.synet && \
    $<TARGET_FILE:synet> calibrate ${BUNDLED}/lort_tiny.onnx --images frames --target-cosine 0.99995 --trt-cache tiny.cache \
      -o tiny_mixed.synet > mixed.txt && cat mixed.txt tiny.cache && head -1 tiny.cache | grep -q '^TRT-' && \
    grep -Eq '^image: [0-9a-f]{8}$' tiny.cache && grep -Eq '^/psp/Concat[^:]*: [0-9a-f]{8}$' tiny.cache && \
