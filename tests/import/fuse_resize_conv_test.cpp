@@ -26,18 +26,11 @@ namespace synet {
 namespace {
 
 using testing::OnnxBuilder;
+using testing::randf;
 
 using Inputs = std::map<std::string, std::vector<float>>;
 
 constexpr int64_t kC = 8, kH = 12, kW = 16;  // the trunk features X
-
-std::vector<float> randf(size_t n, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> d(-1.f, 1.f);
-  std::vector<float> v(n);
-  for (float& f : v) f = d(rng);
-  return v;
-}
 
 size_t numel(const std::vector<int64_t>& dims) {
   size_t n = 1;
@@ -56,32 +49,6 @@ ImportOptions unfused() {
   ImportOptions o;
   o.fuse = false;
   return o;
-}
-
-// Binds every graph input to data (by name) and folds the graph; returns
-// every graph output, in order.
-std::vector<std::vector<float>> run_graph(Graph g, const Inputs& inputs) {
-  for (int32_t ti : g.inputs) {
-    TensorInfo& t = g.tensors[static_cast<size_t>(ti)];
-    const auto& data = inputs.at(t.name);
-    EXPECT_EQ(t.nbytes(), data.size() * sizeof(float)) << t.name;
-    auto buf = std::make_shared<AlignedBuffer>(t.nbytes());
-    std::memcpy(buf->data(), data.data(), t.nbytes());
-    t.kind = TensorKind::kConstant;
-    t.data = buf->data();
-    g.storage.push_back(buf);
-  }
-  g.inputs.clear();
-  const Status s = resolve_shapes_and_fold(g);
-  EXPECT_TRUE(s.ok()) << s.to_string();
-  EXPECT_TRUE(g.nodes.empty());
-  std::vector<std::vector<float>> outs;
-  for (int32_t o : g.outputs) {
-    const TensorInfo& out = g.tensors[static_cast<size_t>(o)];
-    if (!out.is_constant()) return {};
-    outs.emplace_back(out.as<float>(), out.as<float>() + out.shape.numel());
-  }
-  return outs;
 }
 
 // |got - want| <= rel * max|want| over the whole tensor (the fused graph sums
@@ -132,7 +99,8 @@ void expect_same_outputs(const OnnxBuilder& b, const Inputs& in) {
   auto plain = b.import(unfused());
   ASSERT_TRUE(fused.ok()) << fused.status().to_string();
   ASSERT_TRUE(plain.ok()) << plain.status().to_string();
-  const auto got = run_graph(std::move(*fused), in), want = run_graph(std::move(*plain), in);
+  const auto got = testing::fold_with_inputs(std::move(*fused), in);
+  const auto want = testing::fold_with_inputs(std::move(*plain), in);
   ASSERT_EQ(got.size(), want.size());
   ASSERT_FALSE(want.empty());
   for (size_t i = 0; i < want.size(); ++i) {
@@ -499,7 +467,7 @@ TEST(FuseResizeConv, DeployFileRunsInSessionOnEveryKernelSet) {
   const Inputs in = random_inputs(b, 13);
   auto plain = b.import(unfused());
   ASSERT_TRUE(plain.ok()) << plain.status().to_string();
-  const auto want = run_graph(std::move(*plain), in);
+  const auto want = testing::fold_with_inputs(std::move(*plain), in);
   ASSERT_EQ(want.size(), 1u);
 
   auto fused = b.import();

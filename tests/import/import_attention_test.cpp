@@ -21,34 +21,12 @@ namespace synet {
 namespace {
 
 using testing::OnnxBuilder;
+using testing::randf;
 
-std::vector<float> randf(size_t n, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> d(-1.f, 1.f);
-  std::vector<float> v(n);
-  for (float& f : v) f = d(rng);
-  return v;
-}
-
-// Binds every graph input to data (by name) and folds the graph to its output.
+// The folded graph's first output.
 std::vector<float> run_graph(Graph g, const std::map<std::string, std::vector<float>>& inputs) {
-  for (int32_t ti : g.inputs) {
-    TensorInfo& t = g.tensors[static_cast<size_t>(ti)];
-    const auto& data = inputs.at(t.name);
-    EXPECT_EQ(t.nbytes(), data.size() * sizeof(float)) << t.name;
-    auto buf = std::make_shared<AlignedBuffer>(t.nbytes());
-    std::memcpy(buf->data(), data.data(), t.nbytes());
-    t.kind = TensorKind::kConstant;
-    t.data = buf->data();
-    g.storage.push_back(buf);
-  }
-  g.inputs.clear();
-  const Status s = resolve_shapes_and_fold(g);
-  EXPECT_TRUE(s.ok()) << s.to_string();
-  EXPECT_TRUE(g.nodes.empty());
-  const TensorInfo& out = g.tensors[static_cast<size_t>(g.outputs.at(0))];
-  if (!out.is_constant()) return {};
-  return std::vector<float>(out.as<float>(), out.as<float>() + out.shape.numel());
+  std::vector<std::vector<float>> outs = testing::fold_with_inputs(std::move(g), inputs);
+  return outs.empty() ? std::vector<float>{} : std::move(outs[0]);
 }
 
 ImportOptions unfused() {

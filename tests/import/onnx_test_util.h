@@ -5,6 +5,8 @@
 #include <cstring>
 #include <initializer_list>
 #include <map>
+#include <memory>
+#include <random>
 #include <span>
 #include <string>
 #include <vector>
@@ -15,6 +17,7 @@
 
 #include "deploy/deploy_writer.h"
 #include "onnx_import.h"
+#include "passes.h"
 #include "ops/op_def.h"
 #include "synet/synet.h"
 
@@ -132,6 +135,42 @@ class OnnxBuilder {
 
   onnx::ModelProto model_;
 };
+
+inline std::vector<float> randf(size_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> d(-1.f, 1.f);
+  std::vector<float> v(n);
+  for (float& f : v) f = d(rng);
+  return v;
+}
+
+// Binds every graph input to data (by name) and folds the graph with the
+// reference kernels (the importer's constant folder as interpreter); returns
+// every graph output, in order (empty after a failed expectation).
+inline std::vector<std::vector<float>> fold_with_inputs(Graph g,
+                                                        const std::map<std::string, std::vector<float>>& inputs) {
+  for (int32_t ti : g.inputs) {
+    TensorInfo& t = g.tensors[static_cast<size_t>(ti)];
+    const auto& data = inputs.at(t.name);
+    EXPECT_EQ(t.nbytes(), data.size() * sizeof(float)) << t.name;
+    auto buf = std::make_shared<AlignedBuffer>(t.nbytes());
+    std::memcpy(buf->data(), data.data(), t.nbytes());
+    t.kind = TensorKind::kConstant;
+    t.data = buf->data();
+    g.storage.push_back(buf);
+  }
+  g.inputs.clear();
+  const Status s = resolve_shapes_and_fold(g);
+  EXPECT_TRUE(s.ok()) << s.to_string();
+  EXPECT_TRUE(g.nodes.empty());
+  std::vector<std::vector<float>> outs;
+  for (int32_t o : g.outputs) {
+    const TensorInfo& out = g.tensors[static_cast<size_t>(o)];
+    if (!out.is_constant()) return {};
+    outs.emplace_back(out.as<float>(), out.as<float>() + out.shape.numel());
+  }
+  return outs;
+}
 
 // `g` through a deploy file and a Session (so kernels get their scratch from
 // the planned arena), on 2 threads with kernel set `isa` ("" = the best
