@@ -244,13 +244,26 @@ SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n,
   SgemmPlan p;
   p.uk = sgemm_ukernel(isa);
   if (const SgemmUkernel* narrow = sgemm_ukernel_narrow(isa)) {
-    // Useful fraction of the tiles each kernel would compute; the narrow one
-    // streams more broadcasts per FMA, so it must win by a clear margin.
-    auto useful = [&](const SgemmUkernel& u) {
-      return static_cast<double>(m * n) / static_cast<double>(round_up(m, u.mr) * round_up(n, u.nr));
+    // Multiplies the kernel computes, edge padding included. Both AVX-512
+    // kernels reach 97-100 % of the FMA peak on cache-resident operands
+    // (8x48 and 12x32 alike, K 256-2304), so the padding decides; the 2 %
+    // margin only keeps near-ties on the wide kernel. resnet50's 14x14
+    // layers (196 pixels x 256 channels: 200 x 288 padded for 8x48, 204 x 256
+    // for 12x32) gained ~2 % of the model on two threads. The choice must
+    // not depend on the thread count: kc follows NR, and the result is
+    // bit-identical for any thread count.
+    auto padded = [&](const SgemmUkernel& u) {
+      return static_cast<double>(round_up(m, u.mr)) * static_cast<double>(round_up(n, u.nr));
     };
-    if (m > 0 && n > 0 && useful(*narrow) > 1.15 * useful(p.uk)) p.uk = *narrow;
+    if (m > 0 && n > 0 && 1.02 * padded(*narrow) < padded(p.uk)) p.uk = *narrow;
   }
+  return sgemm_plan_for(p.uk, cpu, m, n, k, num_threads);
+}
+
+SgemmPlan sgemm_plan_for(const SgemmUkernel& uk, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k,
+                         int num_threads) {
+  SgemmPlan p;
+  p.uk = uk;
   p.m = m;
   p.n = n;
   p.k = k;

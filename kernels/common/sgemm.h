@@ -61,8 +61,12 @@ struct SgemmPlan {
 // when the set has only one).
 const SgemmUkernel* sgemm_ukernel_narrow(IsaLevel isa);
 
-// cpu may be nullptr (conservative default cache sizes).
+// cpu may be nullptr (conservative default cache sizes). Where the set has
+// a narrow kernel, the one that computes fewer padded multiplies is used.
 SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k, int num_threads);
+// The plan (cache blocking, scratch) for a micro-kernel chosen already.
+SgemmPlan sgemm_plan_for(const SgemmUkernel& uk, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k,
+                         int num_threads);
 
 // A is [M,K] with row stride lda, or with trans its transpose: element (i,p)
 // at a[p*lda + i]. dst holds packed_a_floats(). Likewise B (element (p,j) at

@@ -220,6 +220,30 @@ TEST(SgemmPlan, KBlockFollowsTheCacheSizes) {
   EXPECT_EQ(sgemm_plan(isa, &cpu, 2048, 1200, 100, 2).kc, 100);
 }
 
+// A set with a second, narrower micro-kernel uses whichever computes fewer
+// padded multiplies (both run at the FMA peak in cache), whatever the thread
+// count; and sgemm_plan_for keeps the one given.
+TEST(SgemmPlan, NarrowKernelWhenItPadsLess) {
+  const SgemmUkernel* narrow = sgemm_ukernel_narrow(IsaLevel::kAvx512);
+  if (narrow == nullptr || !isa_supported(IsaLevel::kAvx512, cpu_features())) GTEST_SKIP() << "no narrow kernel";
+  const SgemmUkernel& wide = sgemm_ukernel(IsaLevel::kAvx512);
+  auto padded = [](const SgemmUkernel& u, int64_t m, int64_t n) {
+    return ((m + u.mr - 1) / u.mr * u.mr) * ((n + u.nr - 1) / u.nr * u.nr);
+  };
+  // resnet50's 14x14 layers: 196 pixels x 256 channels pad 10 % less on 12x32.
+  ASSERT_LT(padded(*narrow, 196, 256) * 102 / 100, padded(wide, 196, 256));
+  for (int threads : {1, 2, 3}) {
+    EXPECT_EQ(sgemm_plan(IsaLevel::kAvx512, nullptr, 196, 256, 2304, threads).uk.nr, narrow->nr) << threads;
+    // The ViT's 197 tokens x 768: the wide kernel pads less.
+    EXPECT_EQ(sgemm_plan(IsaLevel::kAvx512, nullptr, 197, 768, 768, threads).uk.nr, wide.nr) << threads;
+  }
+  // Equal padding (M and N multiples of both): the wide kernel stays.
+  EXPECT_EQ(sgemm_plan(IsaLevel::kAvx512, nullptr, 96, 96, 64, 1).uk.nr, wide.nr);
+  const SgemmPlan kept = sgemm_plan_for(*narrow, nullptr, 196, 288, 2304, 2);
+  EXPECT_EQ(kept.uk.nr, narrow->nr);
+  EXPECT_EQ(kept.n, 288);
+}
+
 TEST_P(SgemmIsaTest, EmptyReductionIsEpilogueOfZero) {
   std::mt19937 rng(5);
   Problem p = make_problem(3, 5, 1, Ep::kAll, rng);

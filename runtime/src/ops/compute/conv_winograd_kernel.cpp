@@ -106,12 +106,15 @@ std::unique_ptr<Kernel> make_conv_winograd(const ConvParams& p, const float* w, 
   const int64_t total = winograd_tile_count(p);
   std::vector<WinoTile> tiles(static_cast<size_t>(total));
   winograd_f43_tiles(p, tiles.data(), total);
-  // The micro-kernel (and so the panel width) that wastes least on this many tiles.
-  const int nr = sgemm_plan(config.isa, config.cpu, p.out_c, total, p.in_c, 1).uk.nr;
+  // The micro-kernel (and so the panel width) that wastes least on this many
+  // tiles. Threads share the 36 GEMMs by frequency, each doing all tiles, so
+  // the choice is a one-thread one; the block size is then made of its panels.
+  const SgemmUkernel uk = sgemm_plan(config.isa, config.cpu, p.out_c, total, p.in_c, 1).uk;
+  const int nr = uk.nr;
   const size_t per_tile = static_cast<size_t>(kWinoPoints) * static_cast<size_t>(p.in_c + p.out_c) * sizeof(float);
   const int64_t cap = std::max<int64_t>(nr, static_cast<int64_t>(kBlockScratchBudget / per_tile) / nr * nr);
   const int64_t nb = std::min(round_up(total, nr), cap);
-  const SgemmPlan plan = sgemm_plan(config.isa, config.cpu, p.out_c, nb, p.in_c, config.num_threads);
+  const SgemmPlan plan = sgemm_plan_for(uk, config.cpu, p.out_c, nb, p.in_c, config.num_threads);
   // U[xi] = (G g G^T)[xi] as a [out_c][in_c] matrix, packed as A per frequency.
   const size_t u_floats = plan.packed_a_floats();
   AlignedFloats u(u_floats * kWinoPoints);
