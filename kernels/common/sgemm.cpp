@@ -40,13 +40,35 @@ bool pack_full_panel(const float* a, int64_t lda, int64_t kc, int mr, float* d) 
 
 // Packs rows [row0, row0+rows) x k [k0, k0+kc) of A into MR-row panels
 // ([k][MR] each, `panel_stride` floats apart), zero past row M.
+// A full-width, unscaled B panel (or transposed A panel): NR a compile-time
+// constant, so each row is a few vector moves instead of a memcpy call (the
+// call was 7 % of a 1x1 convolution's time at 30x40).
+template <int NR>
+void copy_rows(const float* b, int64_t ldb, int64_t kc, float* dst) {
+  for (int64_t p = 0; p < kc; ++p) std::memcpy(dst + p * NR, b + p * ldb, NR * sizeof(float));
+}
+
+bool copy_full_panel(const float* b, int64_t ldb, int64_t kc, int nr, float* dst) {
+  switch (nr) {
+    case 6: copy_rows<6>(b, ldb, kc, dst); return true;
+    case 8: copy_rows<8>(b, ldb, kc, dst); return true;
+    case 12: copy_rows<12>(b, ldb, kc, dst); return true;
+    case 16: copy_rows<16>(b, ldb, kc, dst); return true;
+    case 32: copy_rows<32>(b, ldb, kc, dst); return true;
+    case 48: copy_rows<48>(b, ldb, kc, dst); return true;
+    default: return false;
+  }
+}
+
 void pack_a_range(const float* a, int64_t lda, bool trans, int64_t m, int64_t row0, int64_t rows, int64_t k0,
                   int64_t kc, int mr, int64_t panel_stride, float* dst, SgemmPackAFn fast) {
   for (int64_t r = 0; r < rows; r += mr) {
     float* d = dst + (r / mr) * panel_stride;
     const int64_t i0 = row0 + r;
     const int valid = static_cast<int>(std::clamp<int64_t>(m - i0, 0, mr));
-    if (trans) {
+    if (trans && valid == mr && copy_full_panel(a + k0 * lda + i0, lda, kc, mr, d)) {
+      // A^T stored, whole panel: the MR rows of one k are one fixed-size copy.
+    } else if (trans) {
       // A^T stored: the MR rows of one k are contiguous.
       for (int64_t p = 0; p < kc; ++p) {
         const float* s = a + (k0 + p) * lda + i0;
@@ -66,24 +88,6 @@ void pack_a_range(const float* a, int64_t lda, bool trans, int64_t m, int64_t ro
       for (int i = valid; i < mr; ++i)
         for (int64_t p = 0; p < kc; ++p) d[p * mr + i] = 0.f;
     }
-  }
-}
-
-// A full-width, unscaled B panel: NR a compile-time constant, so each row is
-// a few vector moves instead of a memcpy call (the call was 7 % of a 1x1
-// convolution's time at 30x40).
-template <int NR>
-void copy_rows(const float* b, int64_t ldb, int64_t kc, float* dst) {
-  for (int64_t p = 0; p < kc; ++p) std::memcpy(dst + p * NR, b + p * ldb, NR * sizeof(float));
-}
-
-bool copy_full_panel(const float* b, int64_t ldb, int64_t kc, int nr, float* dst) {
-  switch (nr) {
-    case 12: copy_rows<12>(b, ldb, kc, dst); return true;
-    case 16: copy_rows<16>(b, ldb, kc, dst); return true;
-    case 32: copy_rows<32>(b, ldb, kc, dst); return true;
-    case 48: copy_rows<48>(b, ldb, kc, dst); return true;
-    default: return false;
   }
 }
 

@@ -74,8 +74,11 @@ inline VecF select_lt(VecF a, VecF b, VecF x, VecF y) {
   return {_mm512_mask_blend_ps(_mm512_cmp_ps_mask(a.v, b.v, _CMP_LT_OQ), y.v, x.v)};
 }
 // Lanes base[idx[0]], ..., base[idx[kLanes-1]].
+// (The masked form with a zero source: GCC 12 warns that the unmasked one's
+// implicit source may be uninitialized.)
 inline VecF gather(const float* base, const int32_t* idx) {
-  return {_mm512_i32gather_ps(_mm512_loadu_si512(idx), base, 4)};
+  return {_mm512_mask_i32gather_ps(_mm512_setzero_ps(), static_cast<__mmask16>(0xFFFF), _mm512_loadu_si512(idx), base,
+                                   4)};
 }
 // Lanes p[0], p[2], ..., p[2*kLanes-2] (a stride-2 row); reads nothing past the last.
 inline VecF load_even(const float* p) {
@@ -151,7 +154,9 @@ inline VecF select_lt(VecF a, VecF b, VecF x, VecF y) {
   return {_mm256_blendv_ps(y.v, x.v, _mm256_cmp_ps(a.v, b.v, _CMP_LT_OQ))};
 }
 inline VecF gather(const float* base, const int32_t* idx) {
-  return {_mm256_i32gather_ps(base, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(idx)), 4)};
+  const __m256 all = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+  return {_mm256_mask_i32gather_ps(_mm256_setzero_ps(), base,
+                                   _mm256_loadu_si256(reinterpret_cast<const __m256i*>(idx)), all, 4)};
 }
 inline VecF load_even(const float* p) {
   const __m256 lo = _mm256_loadu_ps(p);

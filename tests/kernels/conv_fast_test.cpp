@@ -122,7 +122,13 @@ TEST_P(ConvFastTest, AlgorithmChoice) {
   EXPECT_EQ(algo(256, 32, 256, 3, 1, 2, 1), ConvAlgorithm::kWinograd);  // dilated trunk
   EXPECT_EQ(algo(512, 32, 512, 3, 1, 4, 1), ConvAlgorithm::kWinograd);
   // Small maps: output channels along the lanes.
-  EXPECT_EQ(algo(512, 7, 512, 3, 1, 1, 1), ConvAlgorithm::kPixelMajorGemm);
+  EXPECT_EQ(algo(512, 7, 512, 3, 1, 1, 1), ConvAlgorithm::kPixelMajorGemm);  // 16 2x2 tiles: weights' bytes decide
+  // resnet50's 14x14 3x3: a small map only for 48-wide panels (AVX-512),
+  // and there Winograd F(2x2) with 49 tiles as rows; elsewhere F(4x4) with
+  // 16 tiles along the (narrower) lanes.
+  EXPECT_EQ(algo(256, 14, 256, 3, 1, 1, 1), sgemm_ukernel(isa).nr == 48 ? ConvAlgorithm::kWinogradPixelMajor
+                                                                         : ConvAlgorithm::kWinograd);
+  EXPECT_NE(algo(12, 14, 256, 3, 1, 1, 1), ConvAlgorithm::kWinogradPixelMajor);  // too few input channels
   EXPECT_EQ(algo(2048, 7, 512, 1, 1, 1, 1), ConvAlgorithm::kPixelMajorGemm);
   EXPECT_EQ(algo(1024, 14, 2048, 1, 2, 1, 1), ConvAlgorithm::kPixelMajorGemm);  // downsample to 7x7
   EXPECT_EQ(algo(2048, 2, 512, 1, 1, 1, 1), ConvAlgorithm::kPixelMajorGemm);    // PSP pooled branch
@@ -188,8 +194,25 @@ TEST_P(ConvFastTest, PixelMajorSmallMaps) {
   // Every map above is under 60 pixels, the limit (5 panels) for the
   // narrowest kernel set (NEON, 12 wide); 14x14 = 196 is under it only for
   // 48-wide panels.
+  // (12 input channels: too few for Winograd.)
   if (sgemm_ukernel(GetParam()).nr == 48)
-    check({2, 19, 14, 14, 37, 3, 1, 1, 1, 1, 1, 1, 1, "hardswish", true, true}, "conv_f32_pixmajor__", rng);
+    check({2, 12, 14, 14, 37, 3, 1, 1, 1, 1, 1, 1, 1, "hardswish", true, true}, "conv_f32_pixmajor__", rng);
+}
+
+// 3x3 stride-1 layers on those maps with enough 2x2 tiles: Winograd F(2x2)
+// with tiles as GEMM rows (AVX-512 only; the transforms on every set are
+// tested against the reference in winograd_f23_test.cpp). Through the op,
+// so the choice, the bias / residual inputs and the activations are covered.
+TEST_P(ConvFastTest, WinogradPixelMajorSmallMaps) {
+  if (sgemm_ukernel(GetParam()).nr != 48) GTEST_SKIP() << "14x14 is not a small map for this kernel set";
+  std::mt19937 rng(27);
+  const Geo cases[] = {
+      {1, 64, 14, 14, 64, 3, 1, 1, 1, 1, 1, 1, 1, "relu", true, false},
+      {2, 19, 14, 14, 37, 3, 1, 1, 1, 1, 1, 1, 1, "hardswish", true, true},
+      {1, 32, 13, 15, 24, 3, 1, 1, 1, 1, 1, 1, 1, "clip", false, true},
+      {1, 24, 14, 14, 40, 3, 1, 2, 2, 2, 2, 2, 1, "", true, false},  // dilated
+  };
+  for (const Geo& g : cases) check(g, "winograd_f23__", rng);
 }
 
 TEST_P(ConvFastTest, WinogradOddSizesDilationsEpilogues) {

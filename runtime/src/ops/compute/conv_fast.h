@@ -9,7 +9,15 @@
 
 namespace synet::compute {
 
-enum class ConvAlgorithm { kReference, kPointwiseGemm, kImplicitGemm, kPixelMajorGemm, kWinograd, kDepthwise };
+enum class ConvAlgorithm {
+  kReference,
+  kPointwiseGemm,
+  kImplicitGemm,
+  kPixelMajorGemm,
+  kWinograd,
+  kWinogradPixelMajor,
+  kDepthwise
+};
 
 // The algorithm for this geometry on `isa` (kScalar always gets kReference).
 ConvAlgorithm choose_conv_algorithm(const ConvParams& p, IsaLevel isa);
@@ -23,6 +31,8 @@ std::unique_ptr<Kernel> make_conv_pointwise_gemm(const ConvParams& p, const floa
 std::unique_ptr<Kernel> make_conv_implicit_gemm(const ConvParams& p, const float* w, const KernelConfig& config);
 std::unique_ptr<Kernel> make_conv_pixel_major_gemm(const ConvParams& p, const float* w, const KernelConfig& config);
 std::unique_ptr<Kernel> make_conv_winograd(const ConvParams& p, const float* w, const KernelConfig& config);
+std::unique_ptr<Kernel> make_conv_winograd_pixel_major(const ConvParams& p, const float* w,
+                                                       const KernelConfig& config);
 std::unique_ptr<Kernel> make_conv_depthwise(const ConvParams& p, const float* w, const KernelConfig& config);
 
 }  // namespace synet::compute

@@ -152,6 +152,7 @@ Expected<std::unique_ptr<Kernel>> conv_create(const NodeView& v, const KernelCon
     case ConvAlgorithm::kImplicitGemm: return make_conv_implicit_gemm(p, w->as<float>(), config);
     case ConvAlgorithm::kPixelMajorGemm: return make_conv_pixel_major_gemm(p, w->as<float>(), config);
     case ConvAlgorithm::kWinograd: return make_conv_winograd(p, w->as<float>(), config);
+    case ConvAlgorithm::kWinogradPixelMajor: return make_conv_winograd_pixel_major(p, w->as<float>(), config);
     case ConvAlgorithm::kDepthwise: return make_conv_depthwise(p, nullptr, config);
     case ConvAlgorithm::kReference: break;
   }
