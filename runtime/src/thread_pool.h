@@ -15,7 +15,11 @@
 // it sleeps, and the caller polls for the chunks' completion likewise. A
 // model run issues hundreds of parallel_for calls microseconds apart, and a
 // futex wake-up costs tens of microseconds each; the bound keeps an idle
-// session from burning a core.
+// session from burning a core. 500 us, not 50: the gaps between parallel ops
+// (a single-threaded op, resnet50's 0.3 ms classifier GEMV) outlasted 50 us,
+// and resnet50 made 24 context switches per run (2 with 500 us; 1-2.5 %
+// faster in alternated runs). After a run the worker spins at most 0.5 ms:
+// under 2 % of a core at 10 frames a second.
 #pragma once
 
 #include <atomic>
@@ -39,7 +43,7 @@ class ThreadPool {
 
   int num_threads() const { return num_threads_; }
 
-  static constexpr int64_t kSpinMicros = 50;
+  static constexpr int64_t kSpinMicros = 500;
 
   // Calls fn(begin, end) over disjoint chunks covering [0, n). Chunk t of T is
   // [n*t/T, n*(t+1)/T). Runs inline when n is small or the pool has one thread.
