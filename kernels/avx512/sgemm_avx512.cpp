@@ -6,6 +6,8 @@
 // stored with column masks (store_acc), in the reference's epilogue order.
 #include <immintrin.h>
 
+#include <utility>
+
 #include "common/sgemm.h"
 
 namespace synet {
@@ -87,26 +89,49 @@ inline void store_tile(const __m512 (&acc)[MR][NV], float* c, int64_t ldc, int m
   }
 }
 
+// The k loop for the first R rows of the tile (R = MR for interior tiles).
+// An edge tile of m < MR rows (49 pixels are 6 panels of 8 and one of 1)
+// runs only its m rows' FMAs: the padded rows' products were never stored,
+// and on resnet50's 7x7 layers they were 1/8 of the work. The rows computed
+// see the same FMAs in the same order, so results are unchanged.
+template <int R, int MR, int NV>
+inline void accumulate_rows(int64_t kc, const float* a, const float* b, __m512 (&acc)[MR][NV], const float* a_next) {
+#pragma GCC unroll 2
+  for (int64_t k = 0; k < kc; ++k) {
+    __m512 bv[NV];
+#pragma GCC unroll 3
+    for (int j = 0; j < NV; ++j) bv[j] = _mm512_loadu_ps(b + 16 * j);
+    _mm_prefetch(reinterpret_cast<const char*>(b + 8 * 16 * NV), _MM_HINT_T0);
+#pragma GCC unroll 12
+    for (int i = 0; i < R; ++i) {
+      const __m512 ai = _mm512_set1_ps(a[i]);
+#pragma GCC unroll 3
+      for (int j = 0; j < NV; ++j) acc[i][j] = _mm512_fmadd_ps(ai, bv[j], acc[i][j]);
+    }
+    _mm_prefetch(reinterpret_cast<const char*>(a_next + k * MR), _MM_HINT_T0);
+    a += MR;
+    b += 16 * NV;
+  }
+}
+
+// acc += A[0..m) x B over kc, dispatched to the row count known at compile time.
+template <int MR, int NV, int... Rs>
+inline void accumulate_m(int m, int64_t kc, const float* a, const float* b, __m512 (&acc)[MR][NV],
+                         const float* a_next, std::integer_sequence<int, Rs...>) {
+  if (m >= MR) {
+    accumulate_rows<MR>(kc, a, b, acc, a_next);
+    return;
+  }
+  // Rs = 0 .. MR-2: rows Rs + 1.
+  (void)((m == Rs + 1 ? (accumulate_rows<Rs + 1>(kc, a, b, acc, a_next), true) : false) || ...);
+}
+
 void ukernel_8x48(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
                   const SgemmTileEpilogue* ep, const float* a_next) {
   __m512 acc[kMr][3];
 #pragma GCC unroll 8
   for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = acc[i][2] = _mm512_setzero_ps();
-#pragma GCC unroll 2
-  for (int64_t k = 0; k < kc; ++k) {
-    const __m512 b0 = _mm512_loadu_ps(b), b1 = _mm512_loadu_ps(b + 16), b2 = _mm512_loadu_ps(b + 32);
-    _mm_prefetch(reinterpret_cast<const char*>(b + 8 * kNr), _MM_HINT_T0);
-#pragma GCC unroll 8
-    for (int i = 0; i < kMr; ++i) {
-      const __m512 ai = _mm512_set1_ps(a[i]);
-      acc[i][0] = _mm512_fmadd_ps(ai, b0, acc[i][0]);
-      acc[i][1] = _mm512_fmadd_ps(ai, b1, acc[i][1]);
-      acc[i][2] = _mm512_fmadd_ps(ai, b2, acc[i][2]);
-    }
-    _mm_prefetch(reinterpret_cast<const char*>(a_next + k * kMr), _MM_HINT_T0);
-    a += kMr;
-    b += kNr;
-  }
+  accumulate_m(m, kc, a, b, acc, a_next, std::make_integer_sequence<int, kMr - 1>{});
   store_tile<kMr, 3>(acc, c, ldc, m, n, accumulate, ep);
 }
 
@@ -159,20 +184,7 @@ void ukernel_12x32(int64_t kc, const float* a, const float* b, float* c, int64_t
   __m512 acc[kMrNarrow][2];
 #pragma GCC unroll 12
   for (int i = 0; i < kMrNarrow; ++i) acc[i][0] = acc[i][1] = _mm512_setzero_ps();
-#pragma GCC unroll 2
-  for (int64_t k = 0; k < kc; ++k) {
-    const __m512 b0 = _mm512_loadu_ps(b), b1 = _mm512_loadu_ps(b + 16);
-    _mm_prefetch(reinterpret_cast<const char*>(b + 8 * kNrNarrow), _MM_HINT_T0);
-#pragma GCC unroll 12
-    for (int i = 0; i < kMrNarrow; ++i) {
-      const __m512 ai = _mm512_set1_ps(a[i]);
-      acc[i][0] = _mm512_fmadd_ps(ai, b0, acc[i][0]);
-      acc[i][1] = _mm512_fmadd_ps(ai, b1, acc[i][1]);
-    }
-    _mm_prefetch(reinterpret_cast<const char*>(a_next + k * kMrNarrow), _MM_HINT_T0);
-    a += kMrNarrow;
-    b += kNrNarrow;
-  }
+  accumulate_m(m, kc, a, b, acc, a_next, std::make_integer_sequence<int, kMrNarrow - 1>{});
   store_tile<kMrNarrow, 2>(acc, c, ldc, m, n, accumulate, ep);
 }
 
