@@ -28,16 +28,17 @@ inline __m256 activate(__m256 v, const SgemmTileEpilogue& ep) {
   return v;
 }
 
-void ukernel_6x16(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
-                  const SgemmTileEpilogue* ep, const float* a_next) {
-  __m256 acc[kMr][2];
-#pragma GCC unroll 6
-  for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = _mm256_setzero_ps();
+// The k loop for the first R rows (R = kMr for interior tiles): an edge
+// tile of m < kMr rows (49 pixels of a 7x7 map: 8 panels of 6 and one of 1)
+// runs only its rows' FMAs. The rows computed see the same FMAs in the same
+// order, so results do not change.
+template <int R>
+inline void accumulate_rows(int64_t kc, const float* a, const float* b, __m256 (&acc)[kMr][2], const float* a_next) {
 #pragma GCC unroll 4
   for (int64_t k = 0; k < kc; ++k) {
     const __m256 b0 = _mm256_loadu_ps(b), b1 = _mm256_loadu_ps(b + 8);
 #pragma GCC unroll 6
-    for (int i = 0; i < kMr; ++i) {
+    for (int i = 0; i < R; ++i) {
       const __m256 ai = _mm256_broadcast_ss(a + i);
       acc[i][0] = _mm256_fmadd_ps(ai, b0, acc[i][0]);
       acc[i][1] = _mm256_fmadd_ps(ai, b1, acc[i][1]);
@@ -45,6 +46,21 @@ void ukernel_6x16(int64_t kc, const float* a, const float* b, float* c, int64_t 
     _mm_prefetch(reinterpret_cast<const char*>(a_next + k * kMr), _MM_HINT_T0);
     a += kMr;
     b += kNr;
+  }
+}
+
+void ukernel_6x16(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
+                  const SgemmTileEpilogue* ep, const float* a_next) {
+  __m256 acc[kMr][2];
+#pragma GCC unroll 6
+  for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = _mm256_setzero_ps();
+  switch (m) {
+    case 1: accumulate_rows<1>(kc, a, b, acc, a_next); break;
+    case 2: accumulate_rows<2>(kc, a, b, acc, a_next); break;
+    case 3: accumulate_rows<3>(kc, a, b, acc, a_next); break;
+    case 4: accumulate_rows<4>(kc, a, b, acc, a_next); break;
+    case 5: accumulate_rows<5>(kc, a, b, acc, a_next); break;
+    default: accumulate_rows<kMr>(kc, a, b, acc, a_next); break;
   }
   if (m == kMr && n == kNr) {
 #pragma GCC unroll 6

@@ -34,25 +34,45 @@ inline float32x4_t activate(float32x4_t v, const SgemmTileEpilogue& ep) {
   acc[i][1] = vfmaq_laneq_f32(acc[i][1], b1, av, lane);           \
   acc[i][2] = vfmaq_laneq_f32(acc[i][2], b2, av, lane)
 
-void ukernel_8x12(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
-                  const SgemmTileEpilogue* ep, const float* a_next) {
-  float32x4_t acc[kMr][3];
-  for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = acc[i][2] = vdupq_n_f32(0.f);
+// The k loop for the first R rows (R = kMr for interior tiles): an edge
+// tile of m < kMr rows (resnet50's 7x7 maps are 49 pixels: 6 panels of 8 and
+// one of 1) runs only its rows' FMAs. The rows computed see the same FMAs in
+// the same order, so results do not change.
+template <int R>
+inline void accumulate_rows(int64_t kc, const float* a, const float* b, float32x4_t (&acc)[kMr][3],
+                            const float* a_next) {
 #pragma GCC unroll 2
   for (int64_t k = 0; k < kc; ++k) {
     const float32x4_t b0 = vld1q_f32(b), b1 = vld1q_f32(b + 4), b2 = vld1q_f32(b + 8);
     const float32x4_t a_lo = vld1q_f32(a), a_hi = vld1q_f32(a + 4);
     SYNET_NEON_ROW(0, a_lo, 0);
-    SYNET_NEON_ROW(1, a_lo, 1);
-    SYNET_NEON_ROW(2, a_lo, 2);
-    SYNET_NEON_ROW(3, a_lo, 3);
-    SYNET_NEON_ROW(4, a_hi, 0);
-    SYNET_NEON_ROW(5, a_hi, 1);
-    SYNET_NEON_ROW(6, a_hi, 2);
-    SYNET_NEON_ROW(7, a_hi, 3);
+    if constexpr (R > 1) { SYNET_NEON_ROW(1, a_lo, 1); }
+    if constexpr (R > 2) { SYNET_NEON_ROW(2, a_lo, 2); }
+    if constexpr (R > 3) { SYNET_NEON_ROW(3, a_lo, 3); }
+    if constexpr (R > 4) { SYNET_NEON_ROW(4, a_hi, 0); }
+    if constexpr (R > 5) { SYNET_NEON_ROW(5, a_hi, 1); }
+    if constexpr (R > 6) { SYNET_NEON_ROW(6, a_hi, 2); }
+    if constexpr (R > 7) { SYNET_NEON_ROW(7, a_hi, 3); }
+    (void)a_hi;
     __builtin_prefetch(a_next + k * kMr);
     a += kMr;
     b += kNr;
+  }
+}
+
+void ukernel_8x12(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
+                  const SgemmTileEpilogue* ep, const float* a_next) {
+  float32x4_t acc[kMr][3];
+  for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = acc[i][2] = vdupq_n_f32(0.f);
+  switch (m) {
+    case 1: accumulate_rows<1>(kc, a, b, acc, a_next); break;
+    case 2: accumulate_rows<2>(kc, a, b, acc, a_next); break;
+    case 3: accumulate_rows<3>(kc, a, b, acc, a_next); break;
+    case 4: accumulate_rows<4>(kc, a, b, acc, a_next); break;
+    case 5: accumulate_rows<5>(kc, a, b, acc, a_next); break;
+    case 6: accumulate_rows<6>(kc, a, b, acc, a_next); break;
+    case 7: accumulate_rows<7>(kc, a, b, acc, a_next); break;
+    default: accumulate_rows<kMr>(kc, a, b, acc, a_next); break;
   }
   if (m == kMr && n == kNr) {
     for (int i = 0; i < kMr; ++i) {
