@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "platform/cpu_features.h"
+#include "platform/large_buffer.h"
 #include "ref/qgemm_ref.h"
 
 namespace synet {
@@ -72,15 +73,17 @@ QgemmPlan qgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n,
 QgemmPlan qgemm_plan(const QgemmUkernel& uk, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k,
                      int num_threads);
 
-// 64-byte aligned bytes for packed weights (owned by a kernel).
+// 64-byte aligned bytes for packed weights (owned by a kernel); from 2 MiB
+// up on huge pages where the OS has them (platform/large_buffer.h).
 struct AlignedBytes {
   struct Free {
-    void operator()(std::byte* p) const { ::operator delete[](p, std::align_val_t(64)); }
+    size_t bytes = 0;
+    void operator()(std::byte* p) const { large_buffer_free(p, bytes); }
   };
   std::unique_ptr<std::byte[], Free> ptr;
   size_t size = 0;
   explicit AlignedBytes(size_t n = 0)
-      : ptr(n ? static_cast<std::byte*>(::operator new[](n, std::align_val_t(64))) : nullptr), size(n) {}
+      : ptr(n ? static_cast<std::byte*>(large_buffer_alloc(n)) : nullptr, Free{n}), size(n) {}
   std::byte* data() const { return ptr.get(); }
 };
 

@@ -25,6 +25,7 @@
 #include <new>
 
 #include "platform/cpu_features.h"
+#include "platform/large_buffer.h"
 #include "ref/sgemm_ref.h"
 
 namespace synet {
@@ -103,15 +104,18 @@ size_t sgemm_slot_bytes(const SgemmPlan& plan);
 void sgemm_run_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
                      const SgemmEpilogue& ep, void* slot, int64_t p0, int64_t p1, int64_t q0, int64_t q1);
 
-// 64-byte aligned float storage for packed weights (owned by a kernel).
+// 64-byte aligned float storage for packed weights (owned by a kernel); from
+// 2 MiB up on huge pages where the OS has them (platform/large_buffer.h).
 struct AlignedFloats {
   struct Free {
-    void operator()(float* p) const { ::operator delete[](p, std::align_val_t(64)); }
+    size_t bytes = 0;
+    void operator()(float* p) const { large_buffer_free(p, bytes); }
   };
   std::unique_ptr<float[], Free> ptr;
   size_t size = 0;
   explicit AlignedFloats(size_t n = 0)
-      : ptr(n ? static_cast<float*>(::operator new[](n * sizeof(float), std::align_val_t(64))) : nullptr), size(n) {}
+      : ptr(n ? static_cast<float*>(large_buffer_alloc(n * sizeof(float))) : nullptr, Free{n * sizeof(float)}),
+        size(n) {}
   float* data() const { return ptr.get(); }
 };
 

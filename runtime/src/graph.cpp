@@ -1,5 +1,7 @@
 #include "graph.h"
 
+#include "platform/large_buffer.h"
+
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -149,17 +151,25 @@ void Node::erase_attr(std::string_view n) {
   }
 }
 
-AlignedBuffer::AlignedBuffer(size_t nbytes) : size_(nbytes) {
-  // Round up so aligned_alloc's size-multiple rule holds; keep >= 64 so a
-  // zero-size tensor still gets a distinct, aligned address.
-  size_t padded = ((nbytes + 63) / 64) * 64;
-  if (padded == 0) padded = 64;
-  data_ = static_cast<std::byte*>(std::aligned_alloc(64, padded));
-  if (data_ == nullptr) throw std::bad_alloc();  // offline/load-time path only
-  std::memset(data_, 0, padded);
+namespace {
+
+// Round up so every buffer is whole 64-byte lines; keep >= 64 so a zero-size
+// tensor still gets a distinct, aligned address.
+size_t padded_bytes(size_t nbytes) {
+  const size_t padded = ((nbytes + 63) / 64) * 64;
+  return padded == 0 ? 64 : padded;
 }
 
-AlignedBuffer::~AlignedBuffer() { std::free(data_); }
+}  // namespace
+
+AlignedBuffer::AlignedBuffer(size_t nbytes) : size_(nbytes) {
+  // Large buffers (the arena, big constants) on huge pages where the OS has
+  // them; throws std::bad_alloc (offline/load-time path only).
+  data_ = static_cast<std::byte*>(large_buffer_alloc(padded_bytes(nbytes)));
+  std::memset(data_, 0, padded_bytes(nbytes));
+}
+
+AlignedBuffer::~AlignedBuffer() { large_buffer_free(data_, padded_bytes(size_)); }
 
 int32_t Graph::add_constant(std::string name, DType dtype, const Shape& shape, const void* bytes) {
   TensorInfo t;
