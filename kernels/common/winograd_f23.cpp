@@ -56,26 +56,4 @@ void winograd_f23_gather_table(const WinoGeometry& g, const WinoTile* tiles, int
     }
 }
 
-int64_t winograd_f23_tiles(const ConvParams& p, WinoTile* out, int64_t cap) {
-  int64_t count = 0;
-  for (int64_t py = 0; py < p.dilation_h && py < p.out_h; ++py) {
-    const int64_t rows = (p.out_h - py + p.dilation_h - 1) / p.dilation_h;  // outputs in this phase
-    for (int64_t px = 0; px < p.dilation_w && px < p.out_w; ++px) {
-      const int64_t cols = (p.out_w - px + p.dilation_w - 1) / p.dilation_w;
-      for (int64_t ty = 0; ty < rows; ty += kWino23Tile)
-        for (int64_t tx = 0; tx < cols; tx += kWino23Tile) {
-          if (count < cap) {
-            WinoTile& t = out[count];
-            t.oy = static_cast<int32_t>(py + ty * p.dilation_h);
-            t.ox = static_cast<int32_t>(px + tx * p.dilation_w);
-            t.iy = static_cast<int32_t>(t.oy - p.pad_top);
-            t.ix = static_cast<int32_t>(t.ox - p.pad_left);
-          }
-          ++count;
-        }
-    }
-  }
-  return count;
-}
-
 }  // namespace synet

@@ -76,6 +76,8 @@ void winograd_f23_filter(const float* g, float* u);
 
 // 2x2 tiles of a 3x3 stride-1 convolution with this geometry and padding
 // (all phases, in order); writes up to `cap` and returns the count needed.
-int64_t winograd_f23_tiles(const ConvParams& p, WinoTile* out, int64_t cap);
+inline int64_t winograd_f23_tiles(const ConvParams& p, WinoTile* out, int64_t cap) {
+  return winograd_tiles(p, kWino23Tile, out, cap);
+}
 
 }  // namespace synet

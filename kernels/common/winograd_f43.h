@@ -82,8 +82,12 @@ const WinoTransforms& winograd_f43_transforms_neon();
 // U = G g G^T for one 3x3 filter g (row-major), computed in double: u[36].
 void winograd_f43_filter(const float* g, float* u);
 
-// Tiles of a 3x3 stride-1 convolution with this geometry and padding (all
-// phases, in order); writes up to `cap` and returns the count needed.
-int64_t winograd_f43_tiles(const ConvParams& p, WinoTile* out, int64_t cap);
+// Output tiles of tile x tile pixels of a 3x3 stride-1 convolution with this
+// geometry and padding, over every dilation phase, in order; writes up to
+// `cap` and returns the count needed. (F(2x2): winograd_f23.h.)
+int64_t winograd_tiles(const ConvParams& p, int tile, WinoTile* out, int64_t cap);
+inline int64_t winograd_f43_tiles(const ConvParams& p, WinoTile* out, int64_t cap) {
+  return winograd_tiles(p, kWinoTile, out, cap);
+}
 
 }  // namespace synet

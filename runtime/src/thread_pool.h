@@ -17,7 +17,7 @@
 // futex wake-up costs tens of microseconds each; the bound keeps an idle
 // session from burning a core. 500 us, not 50: the gaps between parallel ops
 // (a single-threaded op, resnet50's 0.3 ms classifier GEMV) outlasted 50 us,
-// and resnet50 made 24 context switches per run (2 with 500 us; 1-2.5 %
+// and resnet50 made 24 context switches per run (1-2 with 500 us; 1-2 %
 // faster in alternated runs). After a run the worker spins at most 0.5 ms:
 // under 2 % of a core at 10 frames a second.
 #pragma once

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "ops/op_def.h"
 #include "ref/conv_ref.h"
@@ -25,6 +26,11 @@ const char* conv_algorithm_name(ConvAlgorithm a);
 
 // 4x4 output tiles of a Winograd F(4x4,3x3) plan over all dilation phases.
 int64_t winograd_tile_count(const ConvParams& p);
+
+// Every (oc, ic) 3x3 filter of the OIHW weight w through a Winograd filter
+// transform of `points` values, as `points` planes of [out_c][in_c] (group 1).
+std::vector<float> winograd_filter_planes(const ConvParams& p, const float* w, int points,
+                                          void (*filter)(const float* g, float* u));
 
 // w is the constant OIHW weight. Each packs / transforms it once here.
 std::unique_ptr<Kernel> make_conv_pointwise_gemm(const ConvParams& p, const float* w, const KernelConfig& config);

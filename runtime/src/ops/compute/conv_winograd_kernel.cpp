@@ -102,6 +102,19 @@ class ConvWinogradKernel final : public Kernel {
 
 int64_t winograd_tile_count(const ConvParams& p) { return winograd_f43_tiles(p, nullptr, 0); }
 
+std::vector<float> winograd_filter_planes(const ConvParams& p, const float* w, int points,
+                                          void (*filter)(const float* g, float* u)) {
+  std::vector<float> freq(static_cast<size_t>(points * p.out_c * p.in_c));
+  const size_t plane = static_cast<size_t>(p.out_c * p.in_c);
+  std::vector<float> t(static_cast<size_t>(points));
+  for (int64_t oc = 0; oc < p.out_c; ++oc)
+    for (int64_t ic = 0; ic < p.in_c; ++ic) {
+      filter(w + (oc * p.in_c + ic) * 9, t.data());
+      for (int f = 0; f < points; ++f) freq[f * plane + static_cast<size_t>(oc * p.in_c + ic)] = t[static_cast<size_t>(f)];
+    }
+  return freq;
+}
+
 std::unique_ptr<Kernel> make_conv_winograd(const ConvParams& p, const float* w, const KernelConfig& config) {
   const int64_t total = winograd_tile_count(p);
   std::vector<WinoTile> tiles(static_cast<size_t>(total));
@@ -118,14 +131,8 @@ std::unique_ptr<Kernel> make_conv_winograd(const ConvParams& p, const float* w, 
   // U[xi] = (G g G^T)[xi] as a [out_c][in_c] matrix, packed as A per frequency.
   const size_t u_floats = plan.packed_a_floats();
   AlignedFloats u(u_floats * kWinoPoints);
-  std::vector<float> freq(static_cast<size_t>(kWinoPoints * p.out_c * p.in_c));
+  const std::vector<float> freq = winograd_filter_planes(p, w, kWinoPoints, winograd_f43_filter);
   const size_t plane = static_cast<size_t>(p.out_c * p.in_c);
-  for (int64_t oc = 0; oc < p.out_c; ++oc)
-    for (int64_t ic = 0; ic < p.in_c; ++ic) {
-      float t[kWinoPoints];
-      winograd_f43_filter(w + (oc * p.in_c + ic) * 9, t);
-      for (int f = 0; f < kWinoPoints; ++f) freq[f * plane + static_cast<size_t>(oc * p.in_c + ic)] = t[f];
-    }
   for (int f = 0; f < kWinoPoints; ++f)
     sgemm_pack_a(plan, freq.data() + f * plane, p.in_c, false, u.data() + static_cast<size_t>(f) * u_floats);
   return std::make_unique<ConvWinogradKernel>(p, plan, std::move(u), std::move(tiles), nb,

@@ -145,14 +145,8 @@ std::unique_ptr<Kernel> make_conv_winograd_pixel_major(const ConvParams& p, cons
   // transposed form of a [out_c][in_c] matrix, packed as B per frequency.
   const size_t u_floats = plan.packed_b_floats();
   AlignedFloats u(u_floats * kWino23Points);
-  std::vector<float> freq(static_cast<size_t>(kWino23Points * p.out_c * p.in_c));
+  const std::vector<float> freq = winograd_filter_planes(p, w, kWino23Points, winograd_f23_filter);
   const size_t plane = static_cast<size_t>(p.out_c * p.in_c);
-  for (int64_t oc = 0; oc < p.out_c; ++oc)
-    for (int64_t ic = 0; ic < p.in_c; ++ic) {
-      float t[kWino23Points];
-      winograd_f23_filter(w + (oc * p.in_c + ic) * 9, t);
-      for (int f = 0; f < kWino23Points; ++f) freq[f * plane + static_cast<size_t>(oc * p.in_c + ic)] = t[f];
-    }
   for (int f = 0; f < kWino23Points; ++f)
     sgemm_pack_b(plan, freq.data() + f * plane, p.in_c, true, 1.f, u.data() + static_cast<size_t>(f) * u_floats);
   return std::make_unique<ConvWinogradPixelMajorKernel>(p, plan, std::move(u), std::move(tiles), tiles_pad,
