@@ -5,6 +5,7 @@
 #include <immintrin.h>
 
 #include "common/sgemm.h"
+#include "common/ukernel_rows.h"
 
 namespace synet {
 
@@ -54,14 +55,7 @@ void ukernel_6x16(int64_t kc, const float* a, const float* b, float* c, int64_t 
   __m256 acc[kMr][2];
 #pragma GCC unroll 6
   for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = _mm256_setzero_ps();
-  switch (m) {
-    case 1: accumulate_rows<1>(kc, a, b, acc, a_next); break;
-    case 2: accumulate_rows<2>(kc, a, b, acc, a_next); break;
-    case 3: accumulate_rows<3>(kc, a, b, acc, a_next); break;
-    case 4: accumulate_rows<4>(kc, a, b, acc, a_next); break;
-    case 5: accumulate_rows<5>(kc, a, b, acc, a_next); break;
-    default: accumulate_rows<kMr>(kc, a, b, acc, a_next); break;
-  }
+  with_live_rows<kMr>(m, [&](auto rows) { accumulate_rows<decltype(rows)::value>(kc, a, b, acc, a_next); });
   if (m == kMr && n == kNr) {
 #pragma GCC unroll 6
     for (int i = 0; i < kMr; ++i) {

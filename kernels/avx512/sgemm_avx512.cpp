@@ -6,9 +6,8 @@
 // stored with column masks (store_acc), in the reference's epilogue order.
 #include <immintrin.h>
 
-#include <utility>
-
 #include "common/sgemm.h"
+#include "common/ukernel_rows.h"
 
 namespace synet {
 
@@ -89,11 +88,9 @@ inline void store_tile(const __m512 (&acc)[MR][NV], float* c, int64_t ldc, int m
   }
 }
 
-// The k loop for the first R rows of the tile (R = MR for interior tiles).
-// An edge tile of m < MR rows (49 pixels are 6 panels of 8 and one of 1)
-// runs only its m rows' FMAs: the padded rows' products were never stored,
-// and on resnet50's 7x7 layers they were 1/8 of the work. The rows computed
-// see the same FMAs in the same order, so results are unchanged.
+// The k loop for the first R rows of the tile (R = MR for interior tiles,
+// fewer for edge tiles: common/ukernel_rows.h). The rows computed see the
+// same FMAs in the same order, so results are unchanged.
 template <int R, int MR, int NV>
 inline void accumulate_rows(int64_t kc, const float* a, const float* b, __m512 (&acc)[MR][NV], const float* a_next) {
 #pragma GCC unroll 2
@@ -114,24 +111,12 @@ inline void accumulate_rows(int64_t kc, const float* a, const float* b, __m512 (
   }
 }
 
-// acc += A[0..m) x B over kc, dispatched to the row count known at compile time.
-template <int MR, int NV, int... Rs>
-inline void accumulate_m(int m, int64_t kc, const float* a, const float* b, __m512 (&acc)[MR][NV],
-                         const float* a_next, std::integer_sequence<int, Rs...>) {
-  if (m >= MR) {
-    accumulate_rows<MR>(kc, a, b, acc, a_next);
-    return;
-  }
-  // Rs = 0 .. MR-2: rows Rs + 1.
-  (void)((m == Rs + 1 ? (accumulate_rows<Rs + 1>(kc, a, b, acc, a_next), true) : false) || ...);
-}
-
 void ukernel_8x48(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
                   const SgemmTileEpilogue* ep, const float* a_next) {
   __m512 acc[kMr][3];
 #pragma GCC unroll 8
   for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = acc[i][2] = _mm512_setzero_ps();
-  accumulate_m(m, kc, a, b, acc, a_next, std::make_integer_sequence<int, kMr - 1>{});
+  with_live_rows<kMr>(m, [&](auto rows) { accumulate_rows<decltype(rows)::value>(kc, a, b, acc, a_next); });
   store_tile<kMr, 3>(acc, c, ldc, m, n, accumulate, ep);
 }
 
@@ -184,7 +169,7 @@ void ukernel_12x32(int64_t kc, const float* a, const float* b, float* c, int64_t
   __m512 acc[kMrNarrow][2];
 #pragma GCC unroll 12
   for (int i = 0; i < kMrNarrow; ++i) acc[i][0] = acc[i][1] = _mm512_setzero_ps();
-  accumulate_m(m, kc, a, b, acc, a_next, std::make_integer_sequence<int, kMrNarrow - 1>{});
+  with_live_rows<kMrNarrow>(m, [&](auto rows) { accumulate_rows<decltype(rows)::value>(kc, a, b, acc, a_next); });
   store_tile<kMrNarrow, 2>(acc, c, ldc, m, n, accumulate, ep);
 }
 

@@ -6,6 +6,7 @@
 #include <arm_neon.h>
 
 #include "common/sgemm.h"
+#include "common/ukernel_rows.h"
 
 namespace synet {
 
@@ -64,16 +65,7 @@ void ukernel_8x12(int64_t kc, const float* a, const float* b, float* c, int64_t 
                   const SgemmTileEpilogue* ep, const float* a_next) {
   float32x4_t acc[kMr][3];
   for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = acc[i][2] = vdupq_n_f32(0.f);
-  switch (m) {
-    case 1: accumulate_rows<1>(kc, a, b, acc, a_next); break;
-    case 2: accumulate_rows<2>(kc, a, b, acc, a_next); break;
-    case 3: accumulate_rows<3>(kc, a, b, acc, a_next); break;
-    case 4: accumulate_rows<4>(kc, a, b, acc, a_next); break;
-    case 5: accumulate_rows<5>(kc, a, b, acc, a_next); break;
-    case 6: accumulate_rows<6>(kc, a, b, acc, a_next); break;
-    case 7: accumulate_rows<7>(kc, a, b, acc, a_next); break;
-    default: accumulate_rows<kMr>(kc, a, b, acc, a_next); break;
-  }
+  with_live_rows<kMr>(m, [&](auto rows) { accumulate_rows<decltype(rows)::value>(kc, a, b, acc, a_next); });
   if (m == kMr && n == kNr) {
     for (int i = 0; i < kMr; ++i) {
       float* cr = c + i * ldc;
