@@ -9,6 +9,7 @@
 
 #include "common/depthwise_conv.h"
 #include "common/vec.h"
+#include "common/vec_activation.h"
 
 namespace synet {
 namespace {  // NOLINT(google-build-namespaces): per-ISA copies, see vec.h
@@ -31,17 +32,6 @@ inline void axpy_row(float* acc, const float* src, float wv, int64_t n) {
   }
 }
 
-inline VecF activate_vec(VecF v, const ConvParams& p) {
-  switch (p.activation) {
-    case ConvActivation::kNone: return v;
-    case ConvActivation::kRelu: return vmax(v, VecF::zero());
-    case ConvActivation::kClip: return vmin(vmax(v, VecF::set1(p.clip_min)), VecF::set1(p.clip_max));
-    case ConvActivation::kHardSwish:
-      return v * vmin(vmax(v + VecF::set1(3.f), VecF::zero()), VecF::set1(6.f)) / VecF::set1(6.f);
-  }
-  return v;
-}
-
 // Residual add and activation over n contiguous outputs.
 inline void finish(float* acc, const float* res, int64_t n, const ConvParams& p) {
   if (res == nullptr && p.activation == ConvActivation::kNone) return;
@@ -50,7 +40,7 @@ inline void finish(float* acc, const float* res, int64_t n, const ConvParams& p)
     const int r = static_cast<int>(std::min<int64_t>(VecF::kLanes, n - i));
     VecF v = VecF::load_n(acc + i, r);
     if (res != nullptr) v = v + VecF::load_n(res + i, r);
-    activate_vec(v, p).store_n(acc + i, r);
+    conv_activate(v, p.activation, p.clip_min, p.clip_max).store_n(acc + i, r);
   }
 }
 

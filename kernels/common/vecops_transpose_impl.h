@@ -10,24 +10,12 @@
 #include <cstdint>
 
 #include "common/vec.h"
+#include "common/vec_activation.h"
 #include "common/vec_transpose.h"
 #include "ref/conv_ref.h"
 
 namespace synet {
 namespace {  // NOLINT(google-build-namespaces): per-ISA copies, see vec.h
-
-inline VecF conv_activate(VecF v, ConvActivation act, float lo, float hi) {
-  switch (act) {
-    case ConvActivation::kNone: return v;
-    case ConvActivation::kRelu: return vmax(v, VecF::zero());
-    case ConvActivation::kClip: return vmin(vmax(v, VecF::set1(lo)), VecF::set1(hi));
-    case ConvActivation::kHardSwish: {
-      const VecF t = vmin(vmax(v + VecF::set1(3.f), VecF::zero()), VecF::set1(6.f));
-      return (v * t) / VecF::set1(6.f);
-    }
-  }
-  return v;
-}
 
 // dst[c * ld_dst + r] = act(src[r * ld_src + c] + residual[c * ld_dst + r])
 // for channels c in [c0, c1) and rows r in [0, rows); residual may be null.

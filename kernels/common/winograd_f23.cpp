@@ -41,19 +41,4 @@ void winograd_f23_filter(const float* g, float* u) {
     }
 }
 
-void winograd_f23_gather_table(const WinoGeometry& g, const WinoTile* tiles, int64_t n, int64_t ld, int32_t* idx,
-                               float* keep) {
-  for (int64_t t = 0; t < ld; ++t)
-    for (int p = 0; p < kWino23Points; ++p) {
-      const size_t at = static_cast<size_t>((t / 16) * 256 + p * 16 + t % 16);
-      idx[at] = 0;
-      keep[at] = 0.f;
-      if (t >= n) continue;
-      const int64_t y = tiles[t].iy + (p / 4) * g.dil_h, x = tiles[t].ix + (p % 4) * g.dil_w;
-      if (y < 0 || y >= g.in_h || x < 0 || x >= g.in_w) continue;
-      idx[at] = static_cast<int32_t>(y * g.in_w + x);
-      keep[at] = 1.f;
-    }
-}
-
 }  // namespace synet

@@ -31,18 +31,8 @@ constexpr int kWino23Alpha = 4;    // input patch 4x4
 constexpr int kWino23Tile = 2;     // output tile 2x2
 constexpr int kWino23Points = 16;  // alpha^2 frequency components
 
-// Where each tile's 4x4 patch lies in an input plane, for a gather per
-// patch point instead of copying patches value by value (small maps have
-// few tiles but many channels): for tile t < ld and point p = i * 4 + j,
-//   idx[(t / 16) * 256 + p * 16 + t % 16]  offset of the value in the plane,
-//   keep[same]                             1, or 0 where it is padding or t >= n
-// (idx 0 there, so every gather stays inside the plane). ld is a multiple
-// of 16, and every kernel set's vector width divides 16.
-void winograd_f23_gather_table(const WinoGeometry& g, const WinoTile* tiles, int64_t n, int64_t ld, int32_t* idx,
-                               float* keep);
-
 // Input transform of channels [c0, c1) of one image x [channels][plane],
-// with the table above: a plain matrix per frequency,
+// with winograd_gather_table (alpha 4): a plain matrix per frequency,
 //   v[xi * xi_stride + c * ld + t], lanes t >= n zero.
 using Wino23InputFn = void (*)(const int32_t* idx, const float* keep, int64_t ld, const float* x, int64_t plane,
                                int64_t c0, int64_t c1, float* v, int64_t xi_stride);

@@ -68,4 +68,20 @@ int64_t winograd_tiles(const ConvParams& p, int tile, WinoTile* out, int64_t cap
   return count;
 }
 
+void winograd_gather_table(const WinoGeometry& g, const WinoTile* tiles, int64_t n, int64_t ld, int alpha,
+                           int32_t* idx, float* keep) {
+  const int points = alpha * alpha;
+  for (int64_t t = 0; t < ld; ++t)
+    for (int p = 0; p < points; ++p) {
+      const size_t at = static_cast<size_t>((t / 16) * points * 16 + p * 16 + t % 16);
+      idx[at] = 0;
+      keep[at] = 0.f;
+      if (t >= n) continue;
+      const int64_t y = tiles[t].iy + (p / alpha) * g.dil_h, x = tiles[t].ix + (p % alpha) * g.dil_w;
+      if (y < 0 || y >= g.in_h || x < 0 || x >= g.in_w) continue;
+      idx[at] = static_cast<int32_t>(y * g.in_w + x);
+      keep[at] = 1.f;
+    }
+}
+
 }  // namespace synet

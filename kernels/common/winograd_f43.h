@@ -40,12 +40,26 @@ struct WinoGeometry {
   int64_t dil_h, dil_w;
 };
 
-// Input transform of `n` tiles (tiles[0..n)), channels [c0, c1), one image
-// x [channels][in_h][in_w]. Writes V as packed SGEMM B panels of width nr:
-//   v[xi * xi_stride + (t / nr) * channels * nr + c * nr + t % nr]
-// Lanes t in [n, round_up(n, nr)) are written as zero.
-using WinoInputFn = void (*)(const WinoGeometry& g, const WinoTile* tiles, int64_t n, const float* x, int64_t c0,
-                             int64_t c1, int64_t channels, int nr, float* v, int64_t xi_stride);
+// Where each tile's alpha x alpha patch lies in an input plane, for one
+// gather per patch point and kLanes tiles instead of copying patches value
+// by value (the patches overlap and sit at a stride): for tile t < ld and
+// point p = i * alpha + j,
+//   idx[(t / 16) * alpha^2 * 16 + p * 16 + t % 16]  offset of the value in the plane,
+//   keep[same]                                       1, or 0 where it is padding or t >= n
+// (idx 0 there, so every gather stays inside the plane). ld is a multiple
+// of 16, and every kernel set's vector width divides 16. 288 bytes per
+// F(4x4) tile: under a third of one input channel's 16 pixels x 16+ channels.
+void winograd_gather_table(const WinoGeometry& g, const WinoTile* tiles, int64_t n, int64_t ld, int alpha,
+                           int32_t* idx, float* keep);
+
+// Input transform of tiles [t_first, t_first + n_pad) of the gather table
+// above (t_first a multiple of nr, n_pad of nr), channels [c0, c1), one image
+// x [channels][plane]. Writes V as packed SGEMM B panels of width nr:
+//   v[xi * xi_stride + (t / nr) * channels * nr + c * nr + t % nr], t from 0,
+// lanes the table marks as padding or past the last tile as zero.
+using WinoInputFn = void (*)(const int32_t* idx, const float* keep, int64_t t_first, int64_t n_pad, const float* x,
+                             int64_t plane, int64_t c0, int64_t c1, int64_t channels, int nr, float* v,
+                             int64_t xi_stride);
 
 // Output epilogue: bias [out_c] or null, residual (like y) or null, then act.
 struct WinoEpilogue {

@@ -3,15 +3,23 @@
 // vec.h this lives in an anonymous namespace: each per-ISA file gets its own
 // copy and exports only a WinoTransforms table.
 //
-// Both transforms run across VecF::kLanes tiles at once: a tile's 36 inputs
-// are gathered into lane t of a staging array (the patches overlap and sit
-// at a stride, so this part is scalar), then all arithmetic is vector.
+// Both transforms run across VecF::kLanes tiles at once.
 #pragma once
 
 #include <algorithm>
 #include <cstring>
 
+// GCC 12 reports -W(maybe-)uninitialized inside the AVX-512 unpack
+// intrinsics of vec_transpose.h (their `__Y = __Y` placeholder sources, which
+// the instructions never read); set around immintrin.h's first inclusion, as
+// in attention_impl.h.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #include "common/vec.h"
+#pragma GCC diagnostic pop
+#include "common/vec_activation.h"
+#include "common/vec_transpose.h"
 #include "common/winograd_f43.h"
 #include "ref/sgemm_ref.h"
 
@@ -40,47 +48,30 @@ inline void wino_at(const VecF m[6], VecF o[4]) {
   o[3] = fmadd(VecF::set1(8.f), e, b) + m[5];
 }
 
-// Gathers one tile's 6x6 patch of one channel into lane `lane` of s[36][kL].
-inline void gather_patch(const WinoGeometry& g, const WinoTile& tile, const float* plane, float* s, int lane) {
-  const bool inside = tile.iy >= 0 && tile.ix >= 0 && tile.iy + 5 * g.dil_h < g.in_h && tile.ix + 5 * g.dil_w < g.in_w;
-  if (inside) {
-    const float* base = plane + tile.iy * g.in_w + tile.ix;
-    for (int i = 0; i < 6; ++i) {
-      const float* row = base + i * g.dil_h * g.in_w;
-      for (int j = 0; j < 6; ++j) s[(i * 6 + j) * kL + lane] = row[j * g.dil_w];
-    }
-    return;
-  }
-  for (int i = 0; i < 6; ++i) {
-    const int64_t y = tile.iy + i * g.dil_h;
-    const bool row_ok = y >= 0 && y < g.in_h;
-    for (int j = 0; j < 6; ++j) {
-      const int64_t x = tile.ix + j * g.dil_w;
-      s[(i * 6 + j) * kL + lane] = row_ok && x >= 0 && x < g.in_w ? plane[y * g.in_w + x] : 0.f;
-    }
-  }
-}
-
-void wino_input(const WinoGeometry& g, const WinoTile* tiles, int64_t n, const float* x, int64_t c0, int64_t c1,
-                int64_t channels, int nr, float* v, int64_t xi_stride) {
-  alignas(64) float s[kWinoPoints * kL];
-  const int64_t n_pad = (n + nr - 1) / nr * nr;
-  const int64_t plane_size = g.in_h * g.in_w;
+// Across kL tiles at once: each patch point of kL tiles is one gather from
+// the table (winograd_gather_table), padding lanes zeroed by select, not by
+// multiplying, so a NaN or Inf elsewhere in the plane cannot leak into them;
+// then all arithmetic is vector. Copying the patches value by value into a
+// staging array was a third of resnet50's 56x56 Winograd layers.
+void wino_input(const int32_t* idx, const float* keep, int64_t t_first, int64_t n_pad, const float* x, int64_t plane,
+                int64_t c0, int64_t c1, int64_t channels, int nr, float* v, int64_t xi_stride) {
+  const VecF half = VecF::set1(0.5f), zero = VecF::zero();
   for (int64_t c = c0; c < c1; ++c) {
-    const float* plane = x + c * plane_size;
+    const float* src = x + c * plane;
     for (int64_t t0 = 0; t0 < n_pad; t0 += kL) {
-      const int lanes = static_cast<int>(std::clamp<int64_t>(n - t0, 0, kL));
-      for (int l = 0; l < lanes; ++l) gather_patch(g, tiles[t0 + l], plane, s, l);
-      if (lanes < kL)
-        for (int p = 0; p < kWinoPoints; ++p)
-          for (int l = lanes; l < kL; ++l) s[p * kL + l] = 0.f;
+      const int64_t t = t_first + t0;
+      const int32_t* ti = idx + (t / 16) * (kWinoPoints * 16) + t % 16;
+      const float* tk = keep + (t / 16) * (kWinoPoints * 16) + t % 16;
       // Columns first: t[k][j] = sum_i BT[k][i] d[i][j].
       VecF cols[6][6];
       for (int j = 0; j < 6; ++j) {
-        VecF d[6], t[6];
-        for (int i = 0; i < 6; ++i) d[i] = VecF::load(s + (i * 6 + j) * kL);
-        wino_bt(d, t);
-        for (int k = 0; k < 6; ++k) cols[k][j] = t[k];
+        VecF d[6], r[6];
+        for (int i = 0; i < 6; ++i) {
+          const int at = (i * 6 + j) * 16;
+          d[i] = select_lt(VecF::load(tk + at), half, zero, gather(src, ti + at));
+        }
+        wino_bt(d, r);
+        for (int k = 0; k < 6; ++k) cols[k][j] = r[k];
       }
       float* dst = v + (t0 / nr) * channels * nr + c * nr + t0 % nr;
       for (int k = 0; k < 6; ++k) {
@@ -92,8 +83,20 @@ void wino_input(const WinoGeometry& g, const WinoTile* tiles, int64_t n, const f
   }
 }
 
+// The first `n` (<= 4) outputs of one tile row: ((src + residual), then the
+// activation) into dst, as partial vectors (kL may be more or fewer than 4).
+inline void finish_row(const float* src, int n, const float* res, float* dst, const WinoEpilogue& ep) {
+  for (int s = 0; s < n; s += kL) {
+    const int k = std::min(kL, n - s);
+    VecF v = VecF::load_n(src + s, k);
+    if (res != nullptr) v = v + VecF::load_n(res + s, k);
+    conv_activate(v, ep.act, ep.clip_min, ep.clip_max).store_n(dst + s, k);
+  }
+}
+
 void wino_output(const WinoGeometry& g, const WinoTile* tiles, int64_t n, const float* m, int64_t ldm,
                  int64_t xi_stride, int64_t oc0, int64_t oc1, const WinoEpilogue& ep, float* y) {
+  // [tile lane][16 outputs]: each tile's rows contiguous, for row stores.
   alignas(64) float st[16 * kL];
   const int64_t plane_size = g.out_h * g.out_w;
   for (int64_t oc = oc0; oc < oc1; ++oc) {
@@ -110,24 +113,34 @@ void wino_output(const WinoGeometry& g, const WinoTile* tiles, int64_t n, const 
         for (int l = 0; l < 6; ++l) mk[l] = VecF::load_n(mo + (k * 6 + l) * xi_stride + t0, lanes);
         wino_at(mk, rows[k]);
       }
+      VecF out[16];  // out[r * 4 + s], lanes over tiles
       for (int s = 0; s < 4; ++s) {
         VecF col[6], o[4];
         for (int k = 0; k < 6; ++k) col[k] = rows[k][s];
         wino_at(col, o);
-        for (int r = 0; r < 4; ++r) (o[r] + bias).store(st + (r * 4 + s) * kL);
+        for (int r = 0; r < 4; ++r) out[r * 4 + s] = o[r] + bias;
+      }
+      // Lanes over outputs instead, kL x kL blocks at a time (kL divides 16).
+      for (int q0 = 0; q0 < 16; q0 += kL) {
+        transpose_lanes(out + q0);
+        for (int l = 0; l < kL; ++l) out[q0 + l].store(st + l * 16 + q0);
       }
       for (int l = 0; l < lanes; ++l) {
         const WinoTile& tile = tiles[t0 + l];
-        for (int r = 0; r < 4; ++r) {
-          const int64_t oy = tile.oy + r * g.dil_h;
-          if (oy >= g.out_h) break;
-          for (int s = 0; s < 4; ++s) {
-            const int64_t ox = tile.ox + s * g.dil_w;
-            if (ox >= g.out_w) break;
-            const int64_t at = oy * g.out_w + ox;
-            float val = st[(r * 4 + s) * kL + l];
-            if (rp != nullptr) val += rp[at];
-            yp[at] = sgemm_activate(ep.act, ep.clip_min, ep.clip_max, val);
+        const float* o = st + l * 16;
+        const int rows_in = static_cast<int>(std::min<int64_t>(4, (g.out_h - tile.oy + g.dil_h - 1) / g.dil_h));
+        const int cols_in = static_cast<int>(std::min<int64_t>(4, (g.out_w - tile.ox + g.dil_w - 1) / g.dil_w));
+        for (int r = 0; r < rows_in; ++r) {
+          const int64_t at = (tile.oy + r * g.dil_h) * g.out_w + tile.ox;
+          if (g.dil_w == 1) {
+            finish_row(o + r * 4, cols_in, rp != nullptr ? rp + at : nullptr, yp + at, ep);
+            continue;
+          }
+          for (int s = 0; s < cols_in; ++s) {  // dilated: the row's outputs lie dil_w apart
+            const int64_t as = at + s * g.dil_w;
+            float val = o[r * 4 + s];
+            if (rp != nullptr) val += rp[as];
+            yp[as] = sgemm_activate(ep.act, ep.clip_min, ep.clip_max, val);
           }
         }
       }

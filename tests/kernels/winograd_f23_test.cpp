@@ -1,6 +1,6 @@
 // Winograd F(2x2,3x3) in the pixel-major form (conv_winograd_pixel_major_kernel.cpp)
 // against the direct reference convolution, on every kernel set this CPU
-// runs. The kernel is made directly: the algorithm choice only takes it on
+// runs, and the gather table both Winograd forms read their patches with. The kernel is made directly: the algorithm choice only takes it on
 // AVX-512 (conv_fast_test's AlgorithmChoice), but its transforms are built
 // for every set.
 #include <gtest/gtest.h>
@@ -55,12 +55,15 @@ struct Tensors {
   std::vector<float> x, w, bias, residual;
 };
 
-std::vector<float> run_kernel(const ConvParams& p, const Tensors& t, IsaLevel isa, int threads) {
+using KernelFactory = std::unique_ptr<Kernel> (*)(const ConvParams&, const float*, const KernelConfig&);
+
+std::vector<float> run_kernel(const ConvParams& p, const Tensors& t, IsaLevel isa, int threads,
+                              KernelFactory make = compute::make_conv_winograd_pixel_major) {
   KernelConfig cfg;
   cfg.isa = isa;
   cfg.num_threads = threads;
   cfg.cpu = &cpu_features();
-  auto kernel = compute::make_conv_winograd_pixel_major(p, t.w.data(), cfg);
+  auto kernel = make(p, t.w.data(), cfg);
   const Shape xs{p.batch, p.in_c, p.in_h, p.in_w}, ys{p.batch, p.out_c, p.out_h, p.out_w};
   std::vector<TensorRef> ins = {{DType::kFloat32, xs, const_cast<float*>(t.x.data())},
                                 {DType::kFloat32, Shape{p.out_c, p.in_c, 3, 3}, const_cast<float*>(t.w.data())}};
@@ -139,21 +142,28 @@ TEST_P(WinogradF23Test, MatchesDirectConvolution) {
 
 // Padding is zeroed by select, not by multiplying the gathered value (which
 // reads the plane's first element there) by 0: an Inf at (0, 0) reaches only
-// the tile whose patch holds it, never every border tile.
+// the tile whose patch holds it, never every border tile. The F(4x4) input
+// transform gathers from the same kind of table (tile 4x4, map 24x24).
 TEST_P(WinogradF23Test, PaddingStaysZeroNextToInf) {
-  std::mt19937 rng(32);
-  const Case k{1, 16, 14, 14, 16, 1, 1, 1, 1, 1, ConvActivation::kNone, true, false};
-  const ConvParams p = params(k);
-  Tensors t = make_tensors(p, k, rng);
-  t.x[0] = std::numeric_limits<float>::infinity();
-  const auto y = run_kernel(p, t, GetParam(), 2);
-  for (int64_t oc = 0; oc < p.out_c; ++oc)
-    for (int64_t oy = 0; oy < p.out_h; ++oy)
-      for (int64_t ox = 0; ox < p.out_w; ++ox) {
-        if (oy < 2 && ox < 2) continue;  // the tile at (0, 0)
-        const float v = y[static_cast<size_t>((oc * p.out_h + oy) * p.out_w + ox)];
-        ASSERT_TRUE(std::isfinite(v)) << "oc " << oc << " at " << oy << "," << ox;
-      }
+  struct Form {
+    KernelFactory make;
+    int64_t tile, hw;
+  };
+  for (const Form& f : {Form{compute::make_conv_winograd_pixel_major, 2, 14}, Form{compute::make_conv_winograd, 4, 24}}) {
+    std::mt19937 rng(32);
+    const Case k{1, 16, f.hw, f.hw, 16, 1, 1, 1, 1, 1, ConvActivation::kNone, true, false};
+    const ConvParams p = params(k);
+    Tensors t = make_tensors(p, k, rng);
+    t.x[0] = std::numeric_limits<float>::infinity();
+    const auto y = run_kernel(p, t, GetParam(), 2, f.make);
+    for (int64_t oc = 0; oc < p.out_c; ++oc)
+      for (int64_t oy = 0; oy < p.out_h; ++oy)
+        for (int64_t ox = 0; ox < p.out_w; ++ox) {
+          if (oy < f.tile && ox < f.tile) continue;  // the tile at (0, 0)
+          const float v = y[static_cast<size_t>((oc * p.out_h + oy) * p.out_w + ox)];
+          ASSERT_TRUE(std::isfinite(v)) << "tile " << f.tile << " oc " << oc << " at " << oy << "," << ox;
+        }
+  }
 }
 
 // The gather table: every in-map patch value of a tile at its plane offset,
@@ -168,7 +178,7 @@ TEST(WinogradF23Table, OffsetsAndPadding) {
   const int64_t ld = 16;
   std::vector<int32_t> idx(static_cast<size_t>(ld * 16));
   std::vector<float> keep(idx.size());
-  winograd_f23_gather_table(g, tiles.data(), n, ld, idx.data(), keep.data());
+  winograd_gather_table(g, tiles.data(), n, ld, kWino23Alpha, idx.data(), keep.data());
   for (int64_t t = 0; t < ld; ++t)
     for (int q = 0; q < 16; ++q) {
       const size_t at = static_cast<size_t>(q * 16 + t);

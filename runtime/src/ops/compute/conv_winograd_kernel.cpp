@@ -35,7 +35,17 @@ class ConvWinogradKernel final : public Kernel {
   ConvWinogradKernel(const ConvParams& p, const SgemmPlan& plan, AlignedFloats u, std::vector<WinoTile> tiles,
                      int64_t nb, const WinoTransforms& tr)
       : p_(p), plan_(plan), u_(std::move(u)), tiles_(std::move(tiles)), nb_(nb), tr_(tr),
-        name_(std::string(tr.name) + "+" + plan.uk.name) {}
+        name_(std::string(tr.name) + "+" + plan.uk.name) {
+    // Gather offsets for every tile, padded to whole blocks of nb (so each
+    // block's last panel reads zeros): made once at load.
+    const int64_t total = static_cast<int64_t>(tiles_.size());
+    table_ld_ = round_up(round_up(total, nb_), 16);
+    const size_t table = static_cast<size_t>(table_ld_ * kWinoPoints);
+    gather_idx_.resize(table);
+    gather_keep_.resize(table);
+    const WinoGeometry geo{p_.in_h, p_.in_w, p_.out_h, p_.out_w, p_.dilation_h, p_.dilation_w};
+    winograd_gather_table(geo, tiles_.data(), total, table_ld_, kWinoAlpha, gather_idx_.data(), gather_keep_.data());
+  }
 
   size_t scratch_bytes() const override {
     return static_cast<size_t>(kWinoPoints) * static_cast<size_t>(nb_) *
@@ -63,10 +73,11 @@ class ConvWinogradKernel final : public Kernel {
       for (int64_t t0 = 0; t0 < total; t0 += nb_) {
         const int64_t n = std::min(nb_, total - t0);
         const WinoTile* tiles = tiles_.data() + t0;
-        parallel_for(a.pool, p_.in_c, [&](int64_t c0, int64_t c1) {
-          tr_.input(geo, tiles, n, xb, c0, c1, p_.in_c, nr, v, v_stride);
-        });
         const int64_t q_count = (n + nr - 1) / nr;
+        parallel_for(a.pool, p_.in_c, [&](int64_t c0, int64_t c1) {
+          tr_.input(gather_idx_.data(), gather_keep_.data(), t0, q_count * nr, xb, p_.in_h * p_.in_w, c0, c1,
+                    p_.in_c, nr, v, v_stride);
+        });
         parallel_for(a.pool, kWinoPoints, [&](int64_t f0, int64_t f1) {
           for (int64_t f = f0; f < f1; ++f) {
             const SgemmOperand ua{u_.data() + static_cast<size_t>(f) * u_floats, 0, false, true};
@@ -94,6 +105,9 @@ class ConvWinogradKernel final : public Kernel {
   AlignedFloats u_;
   std::vector<WinoTile> tiles_;
   int64_t nb_;
+  int64_t table_ld_ = 0;
+  std::vector<int32_t> gather_idx_;  // winograd_gather_table
+  std::vector<float> gather_keep_;
   WinoTransforms tr_;
   std::string name_;
 };

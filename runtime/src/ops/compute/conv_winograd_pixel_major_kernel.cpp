@@ -56,8 +56,8 @@ class ConvWinogradPixelMajorKernel final : public Kernel {
     gather_idx_.resize(table);
     gather_keep_.resize(table);
     const WinoGeometry geo{p_.in_h, p_.in_w, p_.out_h, p_.out_w, p_.dilation_h, p_.dilation_w};
-    winograd_f23_gather_table(geo, tiles_.data(), static_cast<int64_t>(tiles_.size()), tiles_pad_,
-                              gather_idx_.data(), gather_keep_.data());
+    winograd_gather_table(geo, tiles_.data(), static_cast<int64_t>(tiles_.size()), tiles_pad_, kWino23Alpha,
+                          gather_idx_.data(), gather_keep_.data());
   }
 
   size_t scratch_bytes() const override {
@@ -121,7 +121,7 @@ class ConvWinogradPixelMajorKernel final : public Kernel {
   AlignedFloats u_;
   std::vector<WinoTile> tiles_;
   int64_t tiles_pad_;  // tiles rounded up to a whole number of vectors
-  std::vector<int32_t> gather_idx_;  // winograd_f23_gather_table
+  std::vector<int32_t> gather_idx_;  // winograd_gather_table
   std::vector<float> gather_keep_;
   Wino23Transforms tr_;
   const VecOps* ops_;
