@@ -2,7 +2,7 @@
 // for `synet bench --compare` (which drives it) or by hand.
 //
 //   node ort_bench.mjs --model M.onnx [--threads T] [--input NAME=FILE.npy]...
-//                      [--warmup W] [--runs N] [--serve]
+//                      [--warmup W] [--runs N] [--serve] [--profile PREFIX]
 //
 // Session: CPU provider, intra_op_num_threads = T, inter_op 1, sequential,
 // all graph optimizations: ORT at its best on T threads, the same budget
@@ -15,7 +15,13 @@
 //   --serve:  reads "run K" lines on stdin and answers {"ms":[...]} per line,
 //             so the caller can interleave blocks of runs with other frameworks;
 //             "quit" or end of input exits.
+//   --profile: ORT's own per-node profile of the warm-up and timed runs is
+//             written to PREFIX_<date>.json, and {"profile":"FILE"} printed
+//             before {"done":true}; ort_profile_table.mjs summarises it. (Its
+//             timer adds ~5 % to every node, so read the latencies without it.)
 //   any failure: {"error":"..."} and exit code 1.
+import { readdirSync, statSync } from 'node:fs';
+import { basename, dirname, join } from 'node:path';
 import { createInterface } from 'node:readline';
 import { readNpy } from './npy.mjs';
 
@@ -25,7 +31,7 @@ function fail(msg) {
 }
 
 function parseArgs(argv) {
-  const a = { model: '', threads: 1, warmup: 3, runs: 20, serve: false, inputs: [] };
+  const a = { model: '', threads: 1, warmup: 3, runs: 20, serve: false, profile: '', inputs: [] };
   for (let i = 0; i < argv.length; ++i) {
     const k = argv[i];
     const val = () => {
@@ -38,12 +44,25 @@ function parseArgs(argv) {
     else if (k === '--runs') a.runs = Number.parseInt(val(), 10);
     else if (k === '--input') a.inputs.push(val());
     else if (k === '--serve') a.serve = true;
+    else if (k === '--profile') a.profile = val();
     else fail(`unknown option '${k}'`);
   }
   if (!a.model) fail('need --model FILE.onnx');
+  if (a.profile && a.serve) fail('--profile is for a plain run, not --serve');
   for (const [k, v] of [['--threads', a.threads], ['--warmup', a.warmup], ['--runs', a.runs]])
     if (!Number.isInteger(v) || v < (k === '--warmup' ? 0 : 1)) fail(`${k} needs a positive integer`);
   return a;
+}
+
+function newestProfile(prefix) {
+  const dir = dirname(prefix) || '.';
+  const base = basename(prefix) + '_';
+  const found = readdirSync(dir)
+    .filter((f) => f.startsWith(base) && f.endsWith('.json'))
+    .map((f) => join(dir, f))
+    .sort((x, y) => statSync(y).mtimeMs - statSync(x).mtimeMs);
+  if (found.length === 0) fail(`ONNX Runtime wrote no profile ${prefix}_*.json`);
+  return found[0];
 }
 
 const zeroArrays = {
@@ -68,6 +87,7 @@ async function main() {
       interOpNumThreads: 1,
       executionMode: 'sequential',
       graphOptimizationLevel: 'all',
+      ...(args.profile ? { enableProfiling: true, profileFilePrefix: args.profile } : {}),
     });
   } catch (e) {
     fail(`cannot load '${args.model}': ${e.message}`);
@@ -118,6 +138,13 @@ async function main() {
 
   if (!args.serve) {
     for (let i = 0; i < args.runs; ++i) process.stdout.write(JSON.stringify({ run: i, ms: await runOnce() }) + '\n');
+    if (args.profile) {
+      // endProfiling() returns the file name in recent versions; otherwise
+      // it is the newest PREFIX_*.json.
+      let file = session.endProfiling();
+      if (typeof file !== 'string' || !file) file = newestProfile(args.profile);
+      process.stdout.write(JSON.stringify({ profile: file }) + '\n');
+    }
     process.stdout.write(JSON.stringify({ done: true }) + '\n');
     return;
   }

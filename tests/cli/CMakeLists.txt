@@ -39,6 +39,10 @@ set_tests_properties(cli_help cli_help_each cli_unknown_command cli_convert_bund
 add_test(NAME cli_bench_outputs COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/bench_test.sh $<TARGET_FILE:synet>
   ${BUNDLED}/lort_tiny.onnx ${CMAKE_BINARY_DIR}/cli_bench)
 set_tests_properties(cli_bench_outputs PROPERTIES LABELS cli)
+# ONNX Runtime's own per-node profile (bench/ort: ort_bench.mjs --profile, ort_profile_table.mjs).
+add_test(NAME cli_ort_profile_table COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ort_profile_test.sh
+  ${PROJECT_SOURCE_DIR}/bench/ort ${BUNDLED}/lort_tiny.onnx ${CMAKE_BINARY_DIR}/cli_ort_profile)
+set_tests_properties(cli_ort_profile_table PROPERTIES LABELS cli SKIP_RETURN_CODE 77)
 
 # synet run: the pipeline on the bundled model over generated frames (stdout
 # output), and its refusals: missing source, bad config, wrong output.
