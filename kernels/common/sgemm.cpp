@@ -174,17 +174,21 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
         const int n_valid = static_cast<int>(std::min<int64_t>(nr, n - q * nr));
         // Packed B (weights, in the pixel-major convolution) is read from
         // DRAM once and then reused by every M panel: fetch the next
-        // panel's block while this one is in use, spread over the M panels,
-        // so the first pass over it does not stall on memory.
+        // panel's block while this one is in use, a slice per M panel, so
+        // the first pass over it does not stall on memory. A micro-kernel
+        // with no A panel of its own to fetch takes its slice as its
+        // prefetch stream (one line per MR-float k step, spread over its
+        // FMAs; a stream of kc * MR floats). Issued here as a burst before
+        // each call, the same prefetches stalled on the miss queue (8 % of
+        // resnet50's 7x7 3x3 layer on one thread), and that layer and the
+        // 1x1 ones at 7x7 ran 7-10 % slower alone; what the stream does not
+        // cover (fewer M panels than NR / MR) is still issued here.
         const char* next_b = nullptr;
         const int64_t next_lines = kc * nr * static_cast<int64_t>(sizeof(float)) / 64;
         const int64_t lines_per_tile = (next_lines + (pm1 - pm0) - 1) / (pm1 - pm0);
+        const int64_t stream_lines = kc * mr * static_cast<int64_t>(sizeof(float)) / 64;
         if (b.packed && q + 1 < q1) next_b = reinterpret_cast<const char*>(b.data + (q + 1) * k * nr + k0 * nr);
         for (int64_t p = pm0; p < pm1; ++p) {
-          if (next_b != nullptr) {
-            const int64_t l1 = std::min(next_lines, (p - pm0 + 1) * lines_per_tile);
-            for (int64_t l = (p - pm0) * lines_per_tile; l < l1; ++l) __builtin_prefetch(next_b + l * 64, 0, 2);
-          }
           // Prepacked A (weights) panels lie k * MR floats apart, so each
           // call's kc x MR block is a fresh short stream the hardware
           // prefetcher only picks up after the first misses. On the first
@@ -192,7 +196,17 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
           // fetches the next one ahead; that is what Winograd's 36 GEMMs,
           // which reuse each weight over only two N panels, wait on.
           const float* a_cur = a_base + (p - pm0) * a_stride;
-          const float* a_next = a.packed && q == q0 && p + 1 < pm1 ? a_cur + a_stride : a_cur;
+          const bool fetch_a = a.packed && q == q0 && p + 1 < pm1;
+          const float* a_next = fetch_a ? a_cur + a_stride : a_cur;
+          if (next_b != nullptr) {
+            const int64_t l0 = (p - pm0) * lines_per_tile, l1 = std::min(next_lines, l0 + lines_per_tile);
+            int64_t burst = l0;
+            if (!fetch_a && l0 < l1) {
+              a_next = reinterpret_cast<const float*>(next_b + l0 * 64);
+              burst = std::min(l1, l0 + stream_lines);
+            }
+            for (int64_t l = burst; l < l1; ++l) __builtin_prefetch(next_b + l * 64, 0, 2);
+          }
           if (p + 1 < pm1) prefetch_tile(c + (p + 1) * mr * ldc + q * nr, ldc, mr, nr, m - (p + 1) * mr);
           if (last && ep.residual != nullptr && p + 1 < pm1)
             prefetch_tile(ep.residual + (p + 1) * mr * ep.ld_residual + q * nr, ep.ld_residual, mr, nr,

@@ -40,9 +40,11 @@ struct SgemmTileEpilogue {
 };
 
 // a_next is prefetched along with this call's loads, one MR-float step per
-// k: the A panel of the driver's next call, or this call's own when there is
-// none worth fetching (never null). Spread over the call so that the fetch
-// overlaps the FMAs instead of stalling on a burst of misses.
+// k: the A panel of the driver's next call, a slice of the next packed B
+// block, or this call's own A when there is nothing worth fetching (never
+// null; it may reach past the end of an operand, so it is only ever
+// prefetched, never read). Spread over the call so that the fetch overlaps
+// the FMAs instead of stalling on a burst of misses.
 using SgemmUkernelFn = void (*)(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n,
                                 bool accumulate, const SgemmTileEpilogue* ep, const float* a_next);
 
