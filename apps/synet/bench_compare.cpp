@@ -66,7 +66,11 @@ bool run_compare(Session& session, const Model& model, const CompareOptions& opt
     }
     inputs.push_back({in.name, *view});
   }
-  std::unique_ptr<OpenCvRunner> cv = OpenCvRunner::create(options.onnx_path, options.threads, inputs, &ocv.error);
+  std::unique_ptr<OpenCvRunner> cv;
+  if (options.with_opencv)
+    cv = OpenCvRunner::create(options.onnx_path, options.threads, inputs, &ocv.error);
+  else
+    ocv.error = "left out (--without opencv)";
   if (cv) {
     ocv.ok = true;
     for (long long i = 0; i < options.warmup && ocv.ok; ++i) ocv.ok = cv->run(&ocv.error);
@@ -74,7 +78,9 @@ bool run_compare(Session& session, const Model& model, const CompareOptions& opt
 
   TempDir tmp;
   std::unique_ptr<OrtProcess> orp;
-  {
+  if (!options.with_ort) {
+    ort.error = "left out (--without ort)";
+  } else {
     std::string dir = (std::filesystem::temp_directory_path() / "synet-bench-XXXXXX").string();
     if (::mkdtemp(dir.data()) == nullptr) {
       ort.error = "cannot create a temporary directory for its inputs";

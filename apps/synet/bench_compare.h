@@ -27,6 +27,11 @@ struct CompareOptions {
   // after a parallel section), which would land on the next block's first
   // runs. 0 turns it off.
   int settle_ms = 20;
+  // --without opencv / ort: leave that framework out of the rotation (it is
+  // reported as left out). OpenCV DNN runs in this process, and on some
+  // models synet's own blocks ran slower beside it (docs/benchmarks.md).
+  bool with_opencv = true;
+  bool with_ort = true;
   std::string node = "node";
   std::string ort_script;  // "" = find_ort_script()
   // A second synet session (same input names and shapes, inputs already

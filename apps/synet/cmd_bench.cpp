@@ -135,6 +135,8 @@ int cmd_bench(int argc, char** argv) {
       {"--baseline", "", true, false,
        "with --compare: a second model (.synet|.onnx, same inputs) timed in the same rotation, e.g. the FP32 "
        "file next to an INT8 one; prints synet / baseline"},
+      {"--without", "", true, true,
+       "with --compare: leave out opencv or ort (OpenCV DNN runs in this process and can slow synet's blocks)"},
       {"--block", "", true, false, "runs per framework per round with --compare (default 5)"},
       {"--settle", "", true, false, "idle ms before each framework's block with --compare (default 20; 0: none)"},
       {"--node", "", true, false, "node executable for the ONNX Runtime script (default: node on PATH)"},
@@ -183,6 +185,21 @@ int cmd_bench(int argc, char** argv) {
     onnx_path = model_path;
   }
 
+  bool with_opencv = true, with_ort = true;
+  for (const std::string& w : args.all("--without")) {
+    if (w == "opencv") {
+      with_opencv = false;
+    } else if (w == "ort") {
+      with_ort = false;
+    } else {
+      std::fprintf(stderr, "synet bench: --without takes opencv or ort, not '%s'\n", w.c_str());
+      return 2;
+    }
+  }
+  if (args.has("--without") && !compare) {
+    std::fprintf(stderr, "synet bench: --without leaves a framework out of --compare; add --compare\n");
+    return 2;
+  }
   if (args.has("--baseline") && !compare) {
     std::fprintf(stderr, "synet bench: --baseline is timed inside the --compare rotation; add --compare\n");
     return 2;
@@ -235,6 +252,8 @@ int cmd_bench(int argc, char** argv) {
     co.warmup = warmup;
     co.block = static_cast<int>(block);
     co.settle_ms = static_cast<int>(settle_ms);
+    co.with_opencv = with_opencv;
+    co.with_ort = with_ort;
     co.node = args.get("--node", "node");
     co.ort_script = args.get("--ort-script");
     co.baseline = baseline.get();

@@ -64,6 +64,20 @@ grep -q '"name":"ONNX Runtime","version":"","ok":false,"error":"not available' "
   || fail "--compare should report ONNX Runtime as not available"
 grep -q '"name":"synet","version":"","ok":true' "$work/compare.json" || fail "--compare lost synet's result"
 
+# --without leaves a framework out (reported as such, synet still timed);
+# only opencv and ort are names, and only with --compare.
+"$synet" bench "$model" --runs 2 --warmup 0 --compare --block 1 --without opencv --without ort --json \
+  > "$work/without.json" || fail "--compare --without exited $?"
+grep -q '"name":"OpenCV DNN","version":"[^"]*","ok":false,"error":"left out (--without opencv)"' "$work/without.json" \
+  || fail "--without opencv should report OpenCV DNN as left out: $(cat "$work/without.json")"
+grep -q '"name":"ONNX Runtime","version":"","ok":false,"error":"left out (--without ort)"' "$work/without.json" \
+  || fail "--without ort should report ONNX Runtime as left out"
+grep -q '"name":"synet","version":"","ok":true' "$work/without.json" || fail "--without lost synet's result"
+out=$("$synet" bench "$model" --runs 2 --compare --without gpu 2>&1) && fail "--without gpu was accepted"
+echo "$out" | grep -q "opencv or ort" || fail "unclear --without error: $out"
+out=$("$synet" bench "$model" --runs 2 --without ort 2>&1) && fail "--without outside --compare was accepted"
+echo "$out" | grep -q "add --compare" || fail "unclear --without error: $out"
+
 # --settle takes a number of milliseconds, 0 included; anything else is refused.
 "$synet" bench "$model" --runs 2 --warmup 0 --compare --block 1 --settle 0 --node /nonexistent/node --json \
   > /dev/null || fail "--settle 0 must be accepted"
