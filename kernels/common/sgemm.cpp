@@ -181,8 +181,9 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
         // FMAs; a stream of kc * MR floats). Issued here as a burst before
         // each call, the same prefetches stalled on the miss queue (8 % of
         // resnet50's 7x7 3x3 layer on one thread), and that layer and the
-        // 1x1 ones at 7x7 ran 7-10 % slower alone; what the stream does not
-        // cover (fewer M panels than NR / MR) is still issued here.
+        // 1x1 ones at 7x7 ran 6-14 % slower alone in a slow hour (from 5 %
+        // faster to 19 % slower in a fast one); what the stream does not cover (fewer M
+        // panels than NR / MR) is still issued here.
         const char* next_b = nullptr;
         const int64_t next_lines = kc * nr * static_cast<int64_t>(sizeof(float)) / 64;
         const int64_t lines_per_tile = (next_lines + (pm1 - pm0) - 1) / (pm1 - pm0);
