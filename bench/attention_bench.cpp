@@ -3,6 +3,11 @@
 // % of the FMA peak measured at start (fma_peak.h):
 //   attention/fused/<isa>         the Attention op's kernel (flash, or the
 //                                 reference for scalar), as a session runs it
+//   attention/fused_token_major/<isa>
+//                                 the same op on token-major operands
+//                                 ([197, 12, 64], token_major = 1), as the
+//                                 importer leaves vit_b16 without the head
+//                                 split's Transposes
 //   attention/fused_int8_qk/<isa> the same op with INT8 scores (q_scale,
 //                                 q_zero_point, k_scale, as calibrate writes):
 //                                 Q·Kᵀ on the INT8 GEMM, softmax and P·V FP32
@@ -148,14 +153,15 @@ const auto g_q = randv(kHeads * kSeq * kDim, 1);
 const auto g_k = randv(kHeads * kSeq * kDim, 2);
 const auto g_v = randv(kHeads * kSeq * kDim, 3);
 
-void BM_Fused(benchmark::State& state, IsaLevel isa, bool int8_scores) {
+void BM_Fused(benchmark::State& state, IsaLevel isa, bool int8_scores, bool token_major) {
   const int threads = static_cast<int>(state.range(0));
   std::vector<Attribute> attrs = {float_attr("scale", 0.125f)};
+  if (token_major) attrs.push_back(int_attr("token_major", 1));
+  const Shape shape = token_major ? Shape{kSeq, kHeads, kDim} : Shape{kHeads, kSeq, kDim};
   if (int8_scores)  // the operands lie in [-1, 1]
     attrs.insert(attrs.end(), {float_attr("q_scale", 2.f / 255.f), int_attr("q_zero_point", 128),
                                float_attr("k_scale", 1.f / 127.f)});
-  OpRunner att(OpType::kAttention, {Shape{kHeads, kSeq, kDim}, Shape{kHeads, kSeq, kDim}, Shape{kHeads, kSeq, kDim}},
-               config(isa, threads), attrs);
+  OpRunner att(OpType::kAttention, {shape, shape, shape}, config(isa, threads), attrs);
   if (!att.ok()) {
     state.SkipWithError("Attention op did not build");
     return;
@@ -227,9 +233,11 @@ void register_all() {
   for (IsaLevel isa : isas) {
     if (!isa_supported(isa, cpu_features())) continue;
     const std::string suffix = std::string("/") + isa_name(isa);
-    benchmark::RegisterBenchmark(("attention/fused" + suffix).c_str(), BM_Fused, isa, false)
+    benchmark::RegisterBenchmark(("attention/fused" + suffix).c_str(), BM_Fused, isa, false, false)
         ->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-    benchmark::RegisterBenchmark(("attention/fused_int8_qk" + suffix).c_str(), BM_Fused, isa, true)
+    benchmark::RegisterBenchmark(("attention/fused_token_major" + suffix).c_str(), BM_Fused, isa, false, true)
+        ->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("attention/fused_int8_qk" + suffix).c_str(), BM_Fused, isa, true, false)
         ->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("attention/unfused_ops" + suffix).c_str(), BM_UnfusedOps, isa)
         ->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);

@@ -37,7 +37,9 @@ using AttentionRangeFn = void (*)(const AttentionParams& p, const float* q, cons
 // The second half alone, for scores computed elsewhere (common/attention_q8.h):
 // rows [0, rows) of s (whole rows of S_k scores already multiplied by scale ·
 // log2(e), row stride lds a multiple of 16; lanes [S_k, lds) are overwritten)
-// -> softmax -> P·V -> y [rows][D_v]. o: rows x round_up(D_v, 16) floats, 64-byte aligned.
+// -> softmax -> P·V -> y [rows][D_v]; v is b's first V row and y the first
+// output row, rows attention_ld(p, D_v) apart. o: rows x round_up(D_v, 16)
+// floats, 64-byte aligned.
 using AttentionFinishFn = void (*)(const AttentionParams& p, float* s, int64_t lds, int64_t rows, const float* v,
                                    float* y, float* o);
 

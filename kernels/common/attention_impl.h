@@ -61,7 +61,7 @@ inline int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }
 inline int64_t floats64(int64_t n) { return ceil_div(n, 16) * 16; }
 
 struct SlotLayout {
-  int64_t kt = 0, s = 0, o = 0, total = 0;  // offsets in floats
+  int64_t kt = 0, s = 0, o = 0, v = 0, total = 0;  // offsets in floats; v: token-major V only
   int64_t ldo = 0;                          // O row stride: D_v rounded up to L
 };
 
@@ -70,7 +70,11 @@ inline SlotLayout slot_layout(const AttentionParams& p) {
   s.ldo = ceil_div(p.d_v, kL) * kL;
   s.s = floats64(ceil_div(p.s_k, kKeyChunk) * p.d * kKeyChunk);
   s.o = s.s + floats64(int64_t{kRows} * kKeyTile);
-  s.total = s.o + floats64(kRows * s.ldo);
+  s.v = s.o + floats64(kRows * s.ldo);
+  // Token-major V rows are heads·D_v apart; at vit_b16's 3 KiB stride one
+  // head's 197 rows fall into 16 L1 sets and thrash as every query block
+  // rereads them, so each head's V is copied out contiguous with its Kᵀ.
+  s.total = s.v + (p.heads > 1 ? floats64(p.s_k * p.d_v) : 0);
   return s;
 }
 
@@ -88,9 +92,10 @@ inline void with_const(int n, F&& f) {
   }
 }
 
-// Kᵀ of one batch·head into key_chunk-wide panels, zero past S_k.
+// Kᵀ of one batch·head (k at its first element) into key_chunk-wide
+// panels, zero past S_k.
 void pack_kt(const AttentionParams& p, const float* k, float* kt) {
-  const int64_t d = p.d;
+  const int64_t d = p.d, ldk = attention_ld(p, d);
   for (int64_t j0 = 0; j0 < p.s_k; j0 += kKeyChunk) {
     float* dst = kt + (j0 / kKeyChunk) * d * kKeyChunk;
     const int valid = static_cast<int>(std::min<int64_t>(kKeyChunk, p.s_k - j0));
@@ -118,7 +123,7 @@ void pack_kt(const AttentionParams& p, const float* k, float* kt) {
             r[i] = VecF::zero();
             continue;
           }
-          const float* src = k + (j0 + c + i) * d + d0;
+          const float* src = k + (j0 + c + i) * ldk + d0;
           r[i] = dn == kL ? VecF::load(src) : VecF::load_n(src, dn);
         }
         transpose_lanes(r);
@@ -236,31 +241,33 @@ __attribute__((noinline)) void softmax_tile(float* s, int64_t lds, int64_t n_pad
 }
 
 // o[0, R) = (first ? 0 : o · alpha) + p[0, R)[0, n) · v[0, n) over all of
-// D_v, in output_tile's column chunks.
+// D_v, in output_tile's column chunks (V rows attention_ld apart).
 template <int R>
-void accumulate_output(const AttentionParams& pr, const float* p, int64_t ldp, const float* v, int64_t n, float* o,
-                       int64_t ldo, const float* alpha, bool first) {
+void accumulate_output(const AttentionParams& pr, const float* p, int64_t ldp, const float* v, int64_t ldv, int64_t n,
+                       float* o, int64_t ldo, const float* alpha, bool first) {
   for (int64_t c0 = 0; c0 < pr.d_v; c0 += kDvVecs * kL) {
     const int64_t cols = std::min<int64_t>(kDvVecs * kL, pr.d_v - c0);
     const int cv = static_cast<int>(ceil_div(cols, kL));
     const int rem = static_cast<int>(cols - (cv - 1) * kL);
     with_const<1, kDvVecs>(cv, [&](auto cvc) {
       if (rem == kL) {
-        output_tile<R, cvc.value, false>(p, ldp, v + c0, pr.d_v, n, o + c0, ldo, alpha, first, rem);
+        output_tile<R, cvc.value, false>(p, ldp, v + c0, ldv, n, o + c0, ldo, alpha, first, rem);
       } else {
-        output_tile<R, cvc.value, true>(p, ldp, v + c0, pr.d_v, n, o + c0, ldo, alpha, first, rem);
+        output_tile<R, cvc.value, true>(p, ldp, v + c0, ldv, n, o + c0, ldo, alpha, first, rem);
       }
     });
   }
 }
 
-// y[0, R) = o[0, R) / (the row sums kept as one vector per row).
+// y[0, R) = o[0, R) / (the row sums kept as one vector per row); Y rows
+// attention_ld apart.
 template <int R>
 void write_normalised(const AttentionParams& p, const float* o, int64_t ldo, const float* lsum, float* y) {
+  const int64_t ldy = attention_ld(p, p.d_v);
   for (int i = 0; i < R; ++i) {
     const VecF inv = VecF::set1(1.f / reduce_add(VecF::load(lsum + i * kL)));
     const float* oi = o + i * ldo;
-    float* yi = y + i * p.d_v;
+    float* yi = y + i * ldy;
     int64_t c = 0;
     for (; c + kL <= p.d_v; c += kL) (VecF::load(oi + c) * inv).store(yi + c);
     if (c < p.d_v) (VecF::load(oi + c) * inv).store_n(yi + c, static_cast<int>(p.d_v - c));
@@ -269,7 +276,7 @@ void write_normalised(const AttentionParams& p, const float* o, int64_t ldo, con
 
 // Query rows [0, R) of one block: q, y point at the block's first row.
 template <int R>
-void attend_block(const AttentionParams& p, const float* q, const float* kt, const float* v, float* y,
+void attend_block(const AttentionParams& p, const float* q, const float* kt, const float* v, int64_t ldv, float* y,
                   const SlotLayout& lay, float* slot) {
   float* s = slot + lay.s;
   float* o = slot + lay.o;
@@ -284,12 +291,12 @@ void attend_block(const AttentionParams& p, const float* q, const float* kt, con
       const int valid = static_cast<int>(keys - (nv - 1) * kL);
       const float* panel = kt + ((t0 + c0) / kKeyChunk) * p.d * kKeyChunk;
       with_const<1, kKeyVecs>(nv, [&](auto nvc) {
-        score_tile<R, nvc.value>(q, p.d, panel, p.d, scale, s + c0, kKeyTile, rmax, valid, c0 == 0);
+        score_tile<R, nvc.value>(q, attention_ld(p, p.d), panel, p.d, scale, s + c0, kKeyTile, rmax, valid, c0 == 0);
       });
     }
     const bool first = t0 == 0;
     softmax_tile<R>(s, kKeyTile, ceil_div(n, kL) * kL, first, rmax, m, alpha, lsum);
-    accumulate_output<R>(p, s, kKeyTile, v + t0 * p.d_v, n, o, lay.ldo, alpha, first);
+    accumulate_output<R>(p, s, kKeyTile, v + t0 * ldv, ldv, n, o, lay.ldo, alpha, first);
   }
   write_normalised<R>(p, o, lay.ldo, lsum, y);
 }
@@ -311,7 +318,7 @@ void finish_block(const AttentionParams& p, float* s, int64_t lds, const float* 
     mx.store(rmax + i * kL);
   }
   softmax_tile<R>(s, lds, n_pad, true, rmax, m, alpha, lsum);
-  accumulate_output<R>(p, s, lds, v, p.s_k, o, ldo, alpha, true);
+  accumulate_output<R>(p, s, lds, v, attention_ld(p, p.d_v), p.s_k, o, ldo, alpha, true);
   write_normalised<R>(p, o, ldo, lsum, y);
 }
 
@@ -320,7 +327,9 @@ void attention_finish_rows(const AttentionParams& p, float* s, int64_t lds, int6
   const int64_t ldo = ceil_div(p.d_v, kL) * kL;
   for (int64_t i0 = 0; i0 < rows; i0 += kRows) {
     const int rv = static_cast<int>(std::min<int64_t>(kRows, rows - i0));
-    with_const<1, kRows>(rv, [&](auto r) { finish_block<r.value>(p, s + i0 * lds, lds, v, y + i0 * p.d_v, o, ldo); });
+    with_const<1, kRows>(rv, [&](auto r) {
+      finish_block<r.value>(p, s + i0 * lds, lds, v, y + i0 * attention_ld(p, p.d_v), o, ldo);
+    });
   }
 }
 
@@ -332,14 +341,20 @@ void attention_range(const AttentionParams& p, const float* q, const float* k, c
   for (int64_t it = item_begin; it < item_end; ++it) {
     const int64_t b = it / blocks, i0 = (it % blocks) * kRows;
     if (b != packed) {
-      pack_kt(p, k + b * p.s_k * p.d, slot + lay.kt);
+      pack_kt(p, k + attention_base(p, b, p.s_k, p.d), slot + lay.kt);
+      if (p.heads > 1) {
+        const float* src = v + attention_base(p, b, p.s_k, p.d_v);
+        for (int64_t j = 0; j < p.s_k; ++j)
+          std::copy(src + j * attention_ld(p, p.d_v), src + j * attention_ld(p, p.d_v) + p.d_v, slot + lay.v + j * p.d_v);
+      }
       packed = b;
     }
     const int rv = static_cast<int>(std::min<int64_t>(kRows, p.s_q - i0));
-    const float* qb = q + (b * p.s_q + i0) * p.d;
-    const float* vb = v + b * p.s_k * p.d_v;
-    float* yb = y + (b * p.s_q + i0) * p.d_v;
-    with_const<1, kRows>(rv, [&](auto r) { attend_block<r.value>(p, qb, slot + lay.kt, vb, yb, lay, slot); });
+    const float* qb = q + attention_base(p, b, p.s_q, p.d) + i0 * attention_ld(p, p.d);
+    const float* vb = p.heads > 1 ? slot + lay.v : v + attention_base(p, b, p.s_k, p.d_v);
+    const int64_t ldv = p.heads > 1 ? p.d_v : attention_ld(p, p.d_v);
+    float* yb = y + attention_base(p, b, p.s_q, p.d_v) + i0 * attention_ld(p, p.d_v);
+    with_const<1, kRows>(rv, [&](auto r) { attend_block<r.value>(p, qb, slot + lay.kt, vb, ldv, yb, lay, slot); });
   }
 }
 

@@ -86,16 +86,30 @@ void attention_q8_run(const AttentionQ8Plan& plan, const float* q, const float* 
         if (b != packed) {
           // K is quantized in the layout it comes in ([S_k][D], or [D][S_k]),
           // which the packer reads either way; int8 weights stop at -127.
+          // Token-major K (heads > 1) is gathered row by row into [S_k][D].
           const int64_t count = p.s_k * p.d;
-          plan.vec->quantize_s8(k + b * count, k8, count, qq.k_scale, 0);
+          const float* kb = k + attention_base(p, b, p.s_k, p.d);
+          if (p.heads == 1) {
+            plan.vec->quantize_s8(kb, k8, count, qq.k_scale, 0);
+          } else {
+            for (int64_t j = 0; j < p.s_k; ++j)
+              plan.vec->quantize_s8(kb + j * attention_ld(p, p.d), k8 + j * p.d, p.d, qq.k_scale, 0);
+          }
           for (int64_t e = 0; e < count; ++e) k8[e] = std::max<int8_t>(k8[e], -127);
           kview = qlinear_pack_weights_into(plan.qk, k8, p.k_transposed ? p.s_k : p.d, qq.q_zero_point, p.k_transposed,
                                             slot + plan.kpack);
           packed = b;
         }
-        plan.vec->quantize_u8(q + (b * p.s_q + i0) * p.d, q8, rows * p.d, qq.q_scale, qq.q_zero_point);
+        const float* qb = q + attention_base(p, b, p.s_q, p.d) + i0 * attention_ld(p, p.d);
+        if (p.heads == 1) {
+          plan.vec->quantize_u8(qb, q8, rows * p.d, qq.q_scale, qq.q_zero_point);
+        } else {
+          for (int64_t i = 0; i < rows; ++i)
+            plan.vec->quantize_u8(qb + i * attention_ld(p, p.d), q8 + i * p.d, p.d, qq.q_scale, qq.q_zero_point);
+        }
         qlinear_run(rows == plan.block_rows ? plan.qk : plan.qk_tail, kview, q8, p.d, ep, slot + plan.gemm, nullptr);
-        plan.uk.finish_rows(p, s, plan.lds, rows, v + b * p.s_k * p.d_v, y + (b * p.s_q + i0) * p.d_v, o);
+        plan.uk.finish_rows(p, s, plan.lds, rows, v + attention_base(p, b, p.s_k, p.d_v),
+                            y + attention_base(p, b, p.s_q, p.d_v) + i0 * attention_ld(p, p.d_v), o);
       }
     }
   });

@@ -16,8 +16,9 @@ size_t attention_ref_scratch_floats(const AttentionParams& p, int threads) {
 namespace {
 
 // Row i's softmax over its scores s[0, S_k) (overwritten) and the V rows
-// weighted by it.
+// (b's first row at v, stride attention_ld) weighted by it.
 void softmax_weighted_sum(const AttentionParams& p, float* s, const float* v, float* y) {
+  const int64_t ldv = attention_ld(p, p.d_v);
   float mx = -std::numeric_limits<float>::infinity();
   for (int64_t j = 0; j < p.s_k; ++j) mx = std::max(mx, s[j]);
   float sum = 0.f;
@@ -29,13 +30,14 @@ void softmax_weighted_sum(const AttentionParams& p, float* s, const float* v, fl
   std::fill(y, y + p.d_v, 0.f);
   for (int64_t j = 0; j < p.s_k; ++j) {
     const float w = s[j] * inv;
-    const float* vr = v + j * p.d_v;
+    const float* vr = v + j * ldv;
     for (int64_t c = 0; c < p.d_v; ++c) y[c] += w * vr[c];
   }
 }
 
-// Element (j, d) of K is k[j * k_row(p) + d * k_col(p)] in either layout.
-int64_t k_row(const AttentionParams& p) { return p.k_transposed ? 1 : p.d; }
+// Element (j, d) of b's K is k[j * k_row(p) + d * k_col(p)] in any layout
+// (k at b's first element).
+int64_t k_row(const AttentionParams& p) { return p.k_transposed ? 1 : attention_ld(p, p.d); }
 int64_t k_col(const AttentionParams& p) { return p.k_transposed ? p.s_k : 1; }
 
 void attention_row(const AttentionParams& p, const float* q, const float* k, const float* v, float* y, float* s) {
@@ -83,8 +85,10 @@ void attention_f32_ref(const AttentionParams& p, const float* q, const float* k,
                        float* scratch, int threads, ThreadPool* pool) {
   for_rows(p, threads, pool, [&](int64_t t, int64_t r) {
     const int64_t b = r / p.s_q, i = r % p.s_q;
-    attention_row(p, q + (b * p.s_q + i) * p.d, k + b * p.s_k * p.d, v + b * p.s_k * p.d_v,
-                  y + (b * p.s_q + i) * p.d_v, scratch + t * std::max<int64_t>(p.s_k, 1));
+    attention_row(p, q + attention_base(p, b, p.s_q, p.d) + i * attention_ld(p, p.d),
+                  k + attention_base(p, b, p.s_k, p.d), v + attention_base(p, b, p.s_k, p.d_v),
+                  y + attention_base(p, b, p.s_q, p.d_v) + i * attention_ld(p, p.d_v),
+                  scratch + t * std::max<int64_t>(p.s_k, 1));
   });
 }
 
@@ -116,13 +120,13 @@ void attention_q8_ref(const AttentionParams& p, const AttentionQ8Quant& qq, cons
     auto* k8 = reinterpret_cast<int8_t*>(slot + lay.k8);  // [S_k][D]
     const int64_t b = r / p.s_q, i = r % p.s_q;
     if (*quantized_b != b) {
-      const float* kb = k + b * p.s_k * p.d;
+      const float* kb = k + attention_base(p, b, p.s_k, p.d);
       for (int64_t j = 0; j < p.s_k; ++j)
         for (int64_t d = 0; d < p.d; ++d)
           k8[j * p.d + d] = attention_q8_quantize_k(kb[j * k_row(p) + d * k_col(p)], qq.k_scale);
       *quantized_b = b;
     }
-    const float* qi = q + (b * p.s_q + i) * p.d;
+    const float* qi = q + attention_base(p, b, p.s_q, p.d) + i * attention_ld(p, p.d);
     for (int64_t d = 0; d < p.d; ++d)
       qrow[d] = static_cast<int32_t>(quantize_level(qi[d], qq.q_scale, qq.q_zero_point, 0.f, 255.f)) - qq.q_zero_point;
     for (int64_t j = 0; j < p.s_k; ++j) {
@@ -130,7 +134,8 @@ void attention_q8_ref(const AttentionParams& p, const AttentionQ8Quant& qq, cons
       for (int64_t d = 0; d < p.d; ++d) acc += qrow[d] * k8[j * p.d + d];
       s[j] = static_cast<float>(acc) * score_scale;
     }
-    softmax_weighted_sum(p, s, v + b * p.s_k * p.d_v, y + (b * p.s_q + i) * p.d_v);
+    softmax_weighted_sum(p, s, v + attention_base(p, b, p.s_k, p.d_v),
+                         y + attention_base(p, b, p.s_q, p.d_v) + i * attention_ld(p, p.d_v));
   });
 }
 

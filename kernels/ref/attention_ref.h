@@ -3,7 +3,10 @@
 //   Y[b] = softmax(scale · Q[b] · K[b]ᵀ, over keys) · V[b]
 // for every b of `batch` (the product of the leading dims: batch x heads).
 // Q is [S_q, D], K [S_k, D] (or [D, S_k] when k_transposed), V [S_k, D_v],
-// Y [S_q, D_v], all row-major and contiguous per b.
+// Y [S_q, D_v], all row-major and contiguous per b (heads = 1), or all
+// token-major (heads = H > 1): [.., S, H, width], the layout of the Linear
+// that made them, so the head split's Transposes need not run. Then b is
+// n·H + h, and row i of head h starts at (n·S + i)·H·width + h·width.
 #pragma once
 
 #include <cstddef>
@@ -18,8 +21,16 @@ struct AttentionParams {
   int64_t s_q = 1, s_k = 1;   // query and key counts (s_k >= 1)
   int64_t d = 1, d_v = 1;     // head width of Q/K and of V/Y
   float scale = 1.f;          // applied to Q·Kᵀ before the softmax
-  bool k_transposed = false;  // K is stored [D, S_k] (the MatMul operand as exported)
+  bool k_transposed = false;  // K is stored [D, S_k] (the MatMul operand as exported); heads = 1 only
+  int64_t heads = 1;          // > 1: operands token-major, heads interleaved (above); divides batch
 };
+
+// Row stride, and where b's first row starts, in an operand of `rows` rows
+// of `width` floats per batch·head (Q: S_q x D, K: S_k x D, V: S_k x D_v, Y: S_q x D_v).
+inline int64_t attention_ld(const AttentionParams& p, int64_t width) { return p.heads * width; }
+inline int64_t attention_base(const AttentionParams& p, int64_t b, int64_t rows, int64_t width) {
+  return (b / p.heads) * rows * p.heads * width + (b % p.heads) * width;
+}
 
 // Scratch for attention_f32_ref: one full score row (s_k floats) per thread.
 size_t attention_ref_scratch_floats(const AttentionParams& p, int threads);

@@ -47,6 +47,7 @@ Expected<Graph> import_model(std::span<const std::byte> bytes, const ImportOptio
     SYNET_RETURN_IF_ERROR(fuse_layernorm(g));
     SYNET_RETURN_IF_ERROR(fuse_gelu(g));
     SYNET_RETURN_IF_ERROR(fuse_attention(g));
+    SYNET_RETURN_IF_ERROR(attention_token_major(g));
     SYNET_RETURN_IF_ERROR(fuse_matmul_bias(g));
     SYNET_RETURN_IF_ERROR(fuse_hardswish(g));
     SYNET_RETURN_IF_ERROR(fuse_conv_activation(g));

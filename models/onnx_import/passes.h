@@ -28,6 +28,9 @@ Status fuse_gelu(Graph& g);
 Status fuse_hardswish(Graph& g);
 // MatMul(Q, Kt) [scaled] -> Softmax(-1) -> MatMul(., V) -> Attention.
 Status fuse_attention(Graph& g);
+// Transpose(heads <-> tokens) around an Attention's operands and output
+// dropped: Attention(token_major = 1) reads the Linear layers' layout.
+Status attention_token_major(Graph& g);
 // MatMul(X, constant W [K, N]) + Add(constant bias of N values) -> MatMul(X, W, bias).
 Status fuse_matmul_bias(Graph& g);
 // Conv [+ Add residual] [+ Relu | Clip | HardSwish] -> one Conv.

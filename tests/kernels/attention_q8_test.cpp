@@ -104,6 +104,31 @@ TEST(AttentionQ8, RandomShapesBothLayoutsMatchTheReference) {
   }
 }
 
+// Token-major operands (heads > 1) address the same values, so reference
+// and kernels give bit for bit what head-major operands give.
+TEST(AttentionQ8, TokenMajorOperandsMatchHeadMajorBitForBit) {
+  for (const QVariant& var : qkernel_variants()) {
+    SCOPED_TRACE(var.name + " (" + ::testing::PrintToString(var.isa) + ")");
+    std::mt19937 rng(13);
+    ThreadPool pool(3);
+    const int64_t n = 2, heads = 3, s_q = 37, s_k = 41, d = 19, d_v = 10;
+    const Problem hm = make_problem(n * heads, s_q, s_k, d, d_v, false, -0.4f, 1.2f, rng);
+    Problem tm = hm;
+    tm.p.heads = heads;
+    tm.q = to_token_major(hm.q, heads, s_q, d);
+    tm.k = to_token_major(hm.k, heads, s_k, d);
+    tm.v = to_token_major(hm.v, heads, s_k, d_v);
+    const std::vector<float> ref_hm = run_ref(hm), q8_hm = run_q8(var, hm, 3, &pool);
+    const std::vector<float> ref_tm = to_token_major(run_ref(tm), heads, s_q, d_v, true);
+    const std::vector<float> q8_tm = to_token_major(run_q8(var, tm, 3, &pool), heads, s_q, d_v, true);
+    ASSERT_EQ(ref_hm.size(), ref_tm.size());
+    for (size_t i = 0; i < ref_hm.size(); ++i) {
+      ASSERT_EQ(ref_hm[i], ref_tm[i]) << "reference at " << i;
+      ASSERT_EQ(q8_hm[i], q8_tm[i]) << "kernel at " << i;
+    }
+  }
+}
+
 TEST(AttentionQ8, BitIdenticalAcrossThreadCounts) {
   for (const QVariant& var : qkernel_variants()) {
     SCOPED_TRACE(var.name + " (" + ::testing::PrintToString(var.isa) + ")");

@@ -173,6 +173,33 @@ TEST_P(AttentionIsaTest, ZeroWidthHeadsAndEmptyBatches) {
   }
 }
 
+// Token-major operands (heads > 1, the layout before the head split) give
+// bit for bit what the head-major ones give, in the reference and in the
+// kernel: only the addressing differs. Sequences n > 1 and head widths with
+// tails (D = 3, D_v = 17) check the per-sequence and per-head offsets.
+TEST_P(AttentionIsaTest, TokenMajorOperandsMatchHeadMajorBitForBit) {
+  std::mt19937 rng(77);
+  ThreadPool pool(3);
+  struct Case {
+    int64_t n, heads, s_q, s_k, d, d_v;
+  };
+  for (const Case& c : {Case{1, 12, 197, 197, 64, 64}, Case{2, 3, 7, 130, 3, 17}, Case{3, 2, 17, 5, 16, 8}}) {
+    const Problem hm = make_problem(c.n * c.heads, c.s_q, c.s_k, c.d, c.d_v, 0.3f, false, rng);
+    Problem tm = hm;
+    tm.p.heads = c.heads;
+    tm.q = to_token_major(hm.q, c.heads, c.s_q, c.d);
+    tm.k = to_token_major(hm.k, c.heads, c.s_k, c.d);
+    tm.v = to_token_major(hm.v, c.heads, c.s_k, c.d_v);
+    const std::string what = describe(tm.p) + " heads=" + std::to_string(c.heads);
+    const auto ref_hm = run_ref(hm), flash_hm = run_flash(GetParam(), hm, 3, &pool);
+    const auto ref_tm = to_token_major(run_ref(tm), c.heads, c.s_q, c.d_v, true);
+    const auto flash_tm = to_token_major(run_flash(GetParam(), tm, 3, &pool), c.heads, c.s_q, c.d_v, true);
+    EXPECT_EQ(0, std::memcmp(ref_hm.data(), ref_tm.data(), ref_hm.size() * sizeof(float))) << "reference: " << what;
+    EXPECT_EQ(0, std::memcmp(flash_hm.data(), flash_tm.data(), flash_hm.size() * sizeof(float))) << "kernel: " << what;
+    expect_close(flash_tm, ref_hm, what);
+  }
+}
+
 TEST_P(AttentionIsaTest, ScratchIsPerTileNotPerScoreMatrix) {
   AttentionParams p;
   p.batch = 12;

@@ -142,5 +142,26 @@ inline double cosine(const std::vector<float>& x, const std::vector<float>& y) {
   return xy / std::sqrt(xx * yy);
 }
 
+// Head-major attention operand [n·heads][rows][width] as token-major
+// [n][rows][heads][width] (AttentionParams::heads), and back.
+inline std::vector<float> to_token_major(const std::vector<float>& x, int64_t heads, int64_t rows, int64_t width,
+                                         bool back = false) {
+  std::vector<float> y(x.size());
+  const int64_t n = rows * width * heads > 0 ? static_cast<int64_t>(x.size()) / (rows * width * heads) : 0;
+  for (int64_t s = 0; s < n; ++s)
+    for (int64_t h = 0; h < heads; ++h)
+      for (int64_t i = 0; i < rows; ++i)
+        for (int64_t c = 0; c < width; ++c) {
+          const size_t hm = static_cast<size_t>((((s * heads + h) * rows) + i) * width + c);
+          const size_t tm = static_cast<size_t>((((s * rows + i) * heads) + h) * width + c);
+          if (back) {
+            y[hm] = x[tm];
+          } else {
+            y[tm] = x[hm];
+          }
+        }
+  return y;
+}
+
 }  // namespace test
 }  // namespace synet

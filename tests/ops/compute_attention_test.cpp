@@ -161,12 +161,13 @@ TEST(ComputeAttention, ReferenceKernelMatchesDoublePrecision) {
 std::vector<float> run_with_isa(IsaLevel isa, const Shape& qs, const Shape& ks, const Shape& vs,
                                 const std::vector<float>& q, const std::vector<float>& k, const std::vector<float>& v,
                                 float scale, bool k_transposed, std::string* kernel_name,
-                                const AttentionQ8Quant* int8_scores = nullptr) {
+                                const AttentionQ8Quant* int8_scores = nullptr, bool token_major = false) {
   Node node;
   node.name = "attn";
   node.op = OpType::kAttention;
   node.set_attr_float("scale", scale);
   if (k_transposed) node.set_attr_int("k_transposed", 1);
+  if (token_major) node.set_attr_int("token_major", 1);
   if (int8_scores != nullptr) {
     node.set_attr_float("q_scale", int8_scores->q_scale);
     node.set_attr_int("q_zero_point", int8_scores->q_zero_point);
@@ -233,6 +234,64 @@ TEST(ComputeAttention, OptimizedKernelSetsMatchScalar) {
     ++tested;
   }
   if (tested == 0) GTEST_SKIP() << "no optimized kernel set on this CPU";
+}
+
+// [n][a][b][w] -> [n][b][a][w]: head-major [n][H][S][W] <-> token-major [n][S][H][W].
+std::vector<float> swap_middle(const std::vector<float>& x, int64_t n, int64_t a, int64_t b, int64_t w) {
+  std::vector<float> y(x.size());
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t j = 0; j < a; ++j)
+      for (int64_t l = 0; l < b; ++l)
+        for (int64_t c = 0; c < w; ++c)
+          y[static_cast<size_t>(((i * b + l) * a + j) * w + c)] = x[static_cast<size_t>(((i * a + j) * b + l) * w + c)];
+  return y;
+}
+
+TEST(ComputeAttention, TokenMajorShapesAndErrors) {
+  auto tm = [](const Shape& q, const Shape& k, const Shape& v, bool kt = false, int64_t flag = 1) {
+    OpTest t = attention(q, k, v);
+    t.node().set_attr_float("scale", 1.f);
+    t.node().set_attr_int("token_major", flag);
+    if (kt) t.node().set_attr_int("k_transposed", 1);
+    return t;
+  };
+  OpTest ok = tm({2, 5, 3, 8}, {2, 7, 3, 8}, {2, 7, 3, 4});
+  ASSERT_TRUE(ok.infer().ok()) << ok.infer().to_string();
+  EXPECT_EQ(ok.out_info().shape, (Shape{2, 5, 3, 4}));
+  EXPECT_EQ(ok.macs(), uint64_t{2 * 3 * 5 * 7 * (8 + 4)});
+  expect_error(tm({2, 5, 3, 8}, {2, 7, 3, 8}, {2, 7, 3, 4}, false, 2).infer(), {"'token_major' = 2", "0 or 1"});
+  expect_error(tm({2, 5, 3, 8}, {2, 8, 3, 7}, {2, 7, 3, 4}, true).infer(), {"token_major = 1", "k_transposed must be 0"});
+  expect_error(tm({5, 8}, {7, 8}, {7, 4}).infer(), {"rank >= 3", "[..., S_q, H, D]"});
+  expect_error(tm({2, 5, 3, 8}, {2, 7, 4, 8}, {2, 7, 3, 4}).infer(), {"same head count H", "axis 2"});
+  expect_error(tm({2, 5, 3, 8}, {2, 7, 3, 6}, {2, 7, 3, 4}).infer(), {"D = 6"});
+}
+
+// The same problem head-major and token-major, through create() and run()
+// on every kernel set (FP32 and INT8 scores): the outputs are the same
+// values, laid out token-major.
+TEST(ComputeAttention, TokenMajorRunsAsTheHeadMajorTransposed) {
+  const int64_t n = 2, h = 3, sq = 29, sk = 70, d = 24, dv = 20;
+  const Shape qs{n, h, sq, d}, ks{n, h, sk, d}, vs{n, h, sk, dv};
+  const auto q = testing::random_floats(static_cast<size_t>(qs.numel()), 41);
+  const auto k = testing::random_floats(static_cast<size_t>(ks.numel()), 42);
+  const auto v = testing::random_floats(static_cast<size_t>(vs.numel()), 43);
+  const auto q_tm = swap_middle(q, n, h, sq, d), k_tm = swap_middle(k, n, h, sk, d), v_tm = swap_middle(v, n, h, sk, dv);
+  AttentionQ8Quant qq;
+  qq.q_scale = 2.f / 255.f;
+  qq.q_zero_point = 128;
+  qq.k_scale = 1.f / 127.f;
+  std::string name;
+  for (IsaLevel isa : {IsaLevel::kScalar, IsaLevel::kAvx2, IsaLevel::kAvx512, IsaLevel::kNeon}) {
+    if (!isa_supported(isa, cpu_features())) continue;
+    const AttentionQ8Quant* const variants[] = {nullptr, &qq};
+    for (const AttentionQ8Quant* scores : variants) {
+      SCOPED_TRACE(std::string(isa_name(isa)) + (scores != nullptr ? " int8 scores" : " fp32"));
+      const auto want = run_with_isa(isa, qs, ks, vs, q, k, v, 0.2f, false, &name, scores);
+      const auto got = run_with_isa(isa, {n, sq, h, d}, {n, sk, h, d}, {n, sk, h, dv}, q_tm, k_tm, v_tm, 0.2f, false,
+                                    &name, scores, true);
+      EXPECT_EQ(swap_middle(want, n, h, sq, dv), got) << name;
+    }
+  }
 }
 
 TEST(ComputeAttention, Int8ScoreAttributesComeTogetherAndAreChecked) {

@@ -6,6 +6,12 @@
 // node that means another attention (ONNX's own defaults scale to 1/sqrt(D))
 // cannot run with a silently different one.
 //
+// With token_major = 1 the operands keep the layout of the Linear that made
+// them, before the head split: Q [..., S_q, H, D], K [..., S_k, H, D],
+// V [..., S_k, H, D_v] -> Y [..., S_q, H, D_v] (rank >= 3, H equal on all,
+// K not transposed). The importer sets it when it drops the head-split
+// Transposes around the node (pass_attention_token_major.cpp).
+//
 // INT8 scores (written by `synet calibrate`): with q_scale, q_zero_point and
 // k_scale (all three or none), Q·Kᵀ runs on Q quantized to uint8 and K to
 // symmetric int8 (ref/attention_ref.h, attention_q8_ref); the softmax and
@@ -56,6 +62,7 @@ Expected<AttentionPlanned> plan_attention(const NodeView& v) {
   SYNET_RETURN_IF_ERROR(check_arity(v, 3, 3, 1, 1));
   SYNET_RETURN_IF_ERROR(check_attrs(v, {{"scale", AttrType::kFloat},
                                         {"k_transposed", AttrType::kInt},
+                                        {"token_major", AttrType::kInt},
                                         {"q_scale", AttrType::kFloat},
                                         {"q_zero_point", AttrType::kInt},
                                         {"k_scale", AttrType::kFloat}}));
@@ -69,16 +76,33 @@ Expected<AttentionPlanned> plan_attention(const NodeView& v) {
   const int64_t kt = v.node.attr_int("k_transposed", 0);
   if (kt != 0 && kt != 1) return InvalidModel(cat(v.where(), "attribute 'k_transposed' = ", kt, " must be 0 or 1"));
 
-  const Shape& qs = v.input(0)->shape;
-  const Shape& ks = v.input(1)->shape;
-  const Shape& vs = v.input(2)->shape;
-  if (qs.rank < 2)
-    return InvalidModel(cat(v.where(), "Q must have rank >= 2 ([..., S_q, D]), got ", qs.to_string()));
-  if (ks.rank != qs.rank || vs.rank != qs.rank)
-    return InvalidModel(cat(v.where(), "Q, K and V must have the same rank, got Q ", qs.to_string(), ", K ",
-                            ks.to_string(), ", V ", vs.to_string()));
-  const int r = qs.rank;
+  const int64_t tm = v.node.attr_int("token_major", 0);
+  if (tm != 0 && tm != 1) return InvalidModel(cat(v.where(), "attribute 'token_major' = ", tm, " must be 0 or 1"));
+  if (tm == 1 && kt == 1)
+    return InvalidModel(cat(v.where(), "token_major = 1 takes K as [..., S_k, H, D]; k_transposed must be 0"));
+
+  const Shape& q_in = v.input(0)->shape;
+  const Shape& k_in = v.input(1)->shape;
+  const Shape& v_in = v.input(2)->shape;
+  if (q_in.rank < 2 + tm)
+    return InvalidModel(cat(v.where(), "Q must have rank >= ", 2 + tm,
+                            tm == 1 ? " ([..., S_q, H, D])" : " ([..., S_q, D])", ", got ", q_in.to_string()));
+  if (k_in.rank != q_in.rank || v_in.rank != q_in.rank)
+    return InvalidModel(cat(v.where(), "Q, K and V must have the same rank, got Q ", q_in.to_string(), ", K ",
+                            k_in.to_string(), ", V ", v_in.to_string()));
   AttentionPlanned plan;
+  // Token-major operands are checked as the head-major ones they stand for:
+  // [..., S, H, W] as [..., H, S, W].
+  Shape qs = q_in, ks = k_in, vs = v_in;
+  if (tm == 1) {
+    const int h = q_in.rank - 2;
+    if (k_in[h] != q_in[h] || v_in[h] != q_in[h])
+      return InvalidModel(cat(v.where(), "token-major Q, K and V must have the same head count H (axis ", h,
+                              "), got Q ", q_in.to_string(), ", K ", k_in.to_string(), ", V ", v_in.to_string()));
+    for (Shape* sh : {&qs, &ks, &vs}) std::swap(sh->dims[static_cast<size_t>(h)], sh->dims[static_cast<size_t>(h - 1)]);
+    plan.p.heads = std::max<int64_t>(q_in[h], 1);
+  }
+  const int r = qs.rank;
   plan.p.batch = 1;
   for (int i = 0; i < r - 2; ++i) {
     if (ks[i] != qs[i] || vs[i] != qs[i])
@@ -102,7 +126,7 @@ Expected<AttentionPlanned> plan_attention(const NodeView& v) {
     return InvalidModel(cat(v.where(), "there must be at least one key (S_k = 0 in K ", ks.to_string(), ")"));
   plan.p.d_v = vs[r - 1];
   plan.p.scale = scale;
-  plan.out = qs;
+  plan.out = q_in;
   plan.out[r - 1] = plan.p.d_v;
   SYNET_RETURN_IF_ERROR(check_shape(v, plan.out, "output Y"));
   SYNET_RETURN_IF_ERROR(plan_int8_scores(v, &plan));
