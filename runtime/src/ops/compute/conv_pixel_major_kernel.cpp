@@ -13,8 +13,12 @@
 //     would repeat it per thread and per K block;
 //  2. the GEMM writes Yᵀ with bias (and the activation when there is no
 //     residual) into scratch, [pixels][oc];
-//  3. one pass transposes Yᵀ into the NCHW output, adding the residual and
+//  3. Yᵀ is transposed into the NCHW output, adding the residual and
 //     applying the activation on the way.
+// Steps 2 and 3 share one parallel region: each thread takes whole panels
+// of output channels (all pixels) and transposes the columns it has just
+// computed, so Yᵀ never crosses between cores and there is no barrier
+// between the two (the GEMM's own split can cut a panel between threads).
 #include <algorithm>
 #include <string>
 #include <utility>
@@ -36,10 +40,8 @@ class ConvPixelMajorKernel final : public Kernel {
   ConvPixelMajorKernel(const ConvParams& p, const SgemmPlan& plan, AlignedFloats w, const VecOps* ops, std::string name)
       : p_(p), plan_(plan), w_(std::move(w)), ops_(ops), name_(std::move(name)) {}
 
-  size_t scratch_bytes() const override {
-    return (round16(plan_.scratch_bytes() / sizeof(float)) + round16(cols_floats()) + round16(yt_floats())) *
-           sizeof(float);
-  }
+  // Both GEMM operands are packed, so the GEMM needs no per-thread slot.
+  size_t scratch_bytes() const override { return (round16(cols_floats()) + round16(yt_floats())) * sizeof(float); }
   const char* name() const override { return name_.c_str(); }
 
   Status run(const KernelArgs& a) override {
@@ -47,8 +49,7 @@ class ConvPixelMajorKernel final : public Kernel {
     const float* bias = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
     const float* residual = a.inputs.size() > 3 ? a.inputs[3].as<const float>() : nullptr;
     float* y = a.outputs[0].as<float>();
-    float* gemm_scratch = static_cast<float*>(a.scratch);
-    float* cols = gemm_scratch + round16(plan_.scratch_bytes() / sizeof(float));
+    float* cols = static_cast<float*>(a.scratch);
     float* yt = cols + round16(cols_floats());
     const int64_t in_plane = p_.in_h * p_.in_w, pixels = p_.out_h * p_.out_w;
     const int64_t cin_g = p_.in_c / p_.group, cout_g = p_.out_c / p_.group;
@@ -69,17 +70,21 @@ class ConvPixelMajorKernel final : public Kernel {
         }
         const SgemmOperand at{cols, 0, false, true};
         const SgemmOperand wt{w_.data() + static_cast<size_t>(g) * b_floats, 0, false, true};
-        sgemm_run(plan_, at, wt, yt, cout_g, ep, gemm_scratch, a.pool);
         const float* res = residual != nullptr ? residual + y_off : nullptr;
         float* yg = y + y_off;
-        // Whole vector blocks of channels per thread, so every block is
-        // transposed the same way whatever the split.
-        const int64_t blocks = (cout_g + 15) / 16;
-        parallel_for(a.pool, blocks, [&](int64_t b0, int64_t b1) {
-          // Without a residual the GEMM has applied the activation already.
-          const ConvActivation act = res != nullptr ? p_.activation : ConvActivation::kNone;
-          ops_->transpose_act(yt, cout_g, pixels, res, yg, pixels, act, p_.clip_min, p_.clip_max, b0 * 16,
-                              std::min(cout_g, b1 * 16));
+        // Without a residual the GEMM has applied the activation already.
+        const ConvActivation act = res != nullptr ? p_.activation : ConvActivation::kNone;
+        const int64_t m_panels = (plan_.m + plan_.uk.mr - 1) / plan_.uk.mr;
+        const int64_t n_panels = (cout_g + plan_.uk.nr - 1) / plan_.uk.nr;
+        const int64_t shares = std::min<int64_t>(plan_.threads, n_panels);
+        parallel_for(a.pool, shares, [&](int64_t s0, int64_t s1) {
+          for (int64_t s = s0; s < s1; ++s) {
+            const int64_t q0 = n_panels * s / shares, q1 = n_panels * (s + 1) / shares;
+            sgemm_run_range(plan_, at, wt, yt, cout_g, ep, nullptr, 0, m_panels, q0, q1);
+            // Elementwise after the transpose, so any channel range gives the same bits.
+            ops_->transpose_act(yt, cout_g, pixels, res, yg, pixels, act, p_.clip_min, p_.clip_max,
+                                q0 * plan_.uk.nr, std::min(cout_g, q1 * plan_.uk.nr));
+          }
         });
       }
     }
