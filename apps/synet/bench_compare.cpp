@@ -143,6 +143,7 @@ bool run_compare(Session& session, const Model& model, const CompareOptions& opt
   for (auto& r : *results) {
     if (!r.ok) r.ms.clear();  // a framework that stopped midway has no comparable distribution
     r.stats = compute_stats(r.ms);
+    r.block = options.block;
   }
   return true;
 }
@@ -176,6 +177,10 @@ void print_compare(const std::vector<FrameworkResult>& results, std::FILE* f) {
       std::fprintf(f, "  synet / %-12s p50 %.2f  p90 %.2f  p99 %.2f\n", other->name.c_str(),
                    syn->stats.p50_ms / other->stats.p50_ms, syn->stats.p90_ms / other->stats.p90_ms,
                    syn->stats.p99_ms / other->stats.p99_ms);
+      const BlockRatios br = block_ratios(syn->ms, other->ms, syn->block);
+      if (br.count > 0)
+        std::fprintf(f, "  %-21s block p50s paired: median %.2f, range %.2f-%.2f over %zu blocks\n", "", br.median,
+                     br.min, br.max, br.count);
     }
   }
 }
@@ -206,7 +211,10 @@ std::string compare_json(const std::vector<FrameworkResult>& results) {
     s += json_string(std::string("synet/") + key) +
          ":{\"p50\":" + json_number(syn->stats.p50_ms / other->stats.p50_ms) +
          ",\"p90\":" + json_number(syn->stats.p90_ms / other->stats.p90_ms) +
-         ",\"p99\":" + json_number(syn->stats.p99_ms / other->stats.p99_ms) + "}";
+         ",\"p99\":" + json_number(syn->stats.p99_ms / other->stats.p99_ms);
+    const BlockRatios br = block_ratios(syn->ms, other->ms, syn->block);
+    s += ",\"blocks\":{\"count\":" + std::to_string(br.count) + ",\"median\":" + json_number(br.median) +
+         ",\"min\":" + json_number(br.min) + ",\"max\":" + json_number(br.max) + "}}";
   }
   return s + "}}";
 }

@@ -48,6 +48,7 @@ struct FrameworkResult {
   std::string error;    // why it is missing or stopped
   std::vector<double> ms;
   LatencyStats stats;
+  int block = 0;  // runs per interleaved block, for block_ratios
 };
 
 // Results in the order synet, OpenCV DNN, ONNX Runtime[, synet baseline]. synet

@@ -38,6 +38,29 @@ LatencyStats compute_stats(std::vector<double> ms) {
   return s;
 }
 
+BlockRatios block_ratios(const std::vector<double>& a, const std::vector<double>& b, int block) {
+  BlockRatios out;
+  if (block < 1) return out;
+  std::vector<double> ratios;
+  const size_t n = std::min(a.size(), b.size()), step = static_cast<size_t>(block);
+  for (size_t i = 0; i < n; i += step) {
+    const size_t e = std::min(n, i + step);
+    std::vector<double> x(a.begin() + static_cast<std::ptrdiff_t>(i), a.begin() + static_cast<std::ptrdiff_t>(e));
+    std::vector<double> y(b.begin() + static_cast<std::ptrdiff_t>(i), b.begin() + static_cast<std::ptrdiff_t>(e));
+    std::sort(x.begin(), x.end());
+    std::sort(y.begin(), y.end());
+    const double den = percentile(y, 50);
+    if (den > 0) ratios.push_back(percentile(x, 50) / den);
+  }
+  if (ratios.empty()) return out;
+  std::sort(ratios.begin(), ratios.end());
+  out.count = ratios.size();
+  out.median = percentile(ratios, 50);
+  out.min = ratios.front();
+  out.max = ratios.back();
+  return out;
+}
+
 std::string json_string(std::string_view s) {
   std::string out = "\"";
   for (char c : s) {

@@ -21,6 +21,17 @@ struct LatencyStats {
 double percentile(const std::vector<double>& sorted, double p);
 LatencyStats compute_stats(std::vector<double> ms);
 
+// Paired ratios for interleaved runs: a and b hold runs timed in blocks of
+// `block` (block i of each within the same minute), and the ratio of their
+// block i medians, for every block both have in full or in part, sums up
+// how a / b moved over the run: a drift in machine speed cancels within a
+// block, where one p50 over all runs against another does not.
+struct BlockRatios {
+  size_t count = 0;
+  double median = 0, min = 0, max = 0;
+};
+BlockRatios block_ratios(const std::vector<double>& a, const std::vector<double>& b, int block);
+
 // `s` as a JSON string literal, quotes included (node names may hold anything).
 std::string json_string(std::string_view s);
 // A finite number as JSON; NaN/inf (which JSON cannot hold) become null.

@@ -95,9 +95,22 @@ echo "$out" | grep -q "needs --onnx" || fail "unclear error: $out"
 grep -q '"name":"synet baseline","version":"baseline.synet","ok":true' "$work/baseline.json" \
   || fail "--baseline lost its row"
 grep -q '"synet/baseline":{"p50":' "$work/baseline.json" || fail "--baseline lost its ratio"
+# The paired block ratios: 5 runs in blocks of 2 are 3 blocks (the last one
+# run), and their median lies within their range.
+"$synet" bench "$model" --runs 5 --warmup 0 --compare --block 2 --node /nonexistent/node \
+  --baseline "$work/baseline.synet" --json > "$work/blocks.json" || fail "--compare --block 2 exited $?"
+grep -Eq '"synet/baseline":\{[^}]*"blocks":\{"count":3,' "$work/blocks.json" || fail "expected 3 paired blocks"
+if command -v python3 >/dev/null 2>&1; then
+  python3 -c '
+import json, sys
+b = json.load(open(sys.argv[1]))["compare"]["ratios"]["synet/baseline"]["blocks"]
+assert b["count"] == 3 and 0 < b["min"] <= b["median"] <= b["max"], b
+' "$work/blocks.json" || fail "paired block ratios out of order"
+fi
 "$synet" bench "$model" --runs 2 --warmup 0 --compare --block 1 --node /nonexistent/node \
   --baseline "$work/baseline.synet" > "$work/baseline.txt" || fail "--compare --baseline (text) exited $?"
 grep -q "synet / synet baseline p50" "$work/baseline.txt" || fail "--baseline lost its ratio line"
+grep -q "block p50s paired: median .* over 2 blocks" "$work/baseline.txt" || fail "lost the paired block line"
 out=$("$synet" bench "$model" --runs 2 --baseline "$work/baseline.synet" 2>&1) && fail "--baseline without --compare ran"
 echo "$out" | grep -q "add --compare" || fail "unclear error: $out"
 out=$("$synet" bench "$model" --runs 2 --compare --node /nonexistent/node --baseline "$work/none.synet" 2>&1) \
