@@ -115,6 +115,15 @@ void pack_kt(const AttentionParams& p, const float* k, float* kt) {
     // past S_k load as zero rows, so the padding is written by the same stores.
     for (int c = 0; c < kKeyChunk; c += kL) {
       const int nk = std::clamp(valid - c, 0, kL);
+      if (p.heads > 1) {
+        // Token-major rows lie H·D floats apart, a stride the hardware
+        // prefetcher does not follow across 16 rows: fetch the next L keys'
+        // rows while these are transposed.
+        const int64_t next = j0 + c + kL;
+        for (int i = 0; i < kL && next + i < p.s_k; ++i)
+          for (int64_t b = 0; b < d * static_cast<int64_t>(sizeof(float)); b += 64)
+            __builtin_prefetch(reinterpret_cast<const char*>(k + (next + i) * ldk) + b, 0, 3);
+      }
       for (int64_t d0 = 0; d0 < d; d0 += kL) {
         const int dn = static_cast<int>(std::min<int64_t>(kL, d - d0));
         VecF r[kL];
