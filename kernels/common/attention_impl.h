@@ -62,7 +62,7 @@ inline int64_t floats64(int64_t n) { return ceil_div(n, 16) * 16; }
 
 struct SlotLayout {
   int64_t kt = 0, s = 0, o = 0, v = 0, total = 0;  // offsets in floats; v: token-major V only
-  int64_t ldo = 0;                          // O row stride: D_v rounded up to L
+  int64_t ldo = 0;                                  // O row stride: D_v rounded up to L
 };
 
 inline SlotLayout slot_layout(const AttentionParams& p) {
@@ -353,8 +353,9 @@ void attention_range(const AttentionParams& p, const float* q, const float* k, c
       pack_kt(p, k + attention_base(p, b, p.s_k, p.d), slot + lay.kt);
       if (p.heads > 1) {
         const float* src = v + attention_base(p, b, p.s_k, p.d_v);
+        const int64_t ld_src = attention_ld(p, p.d_v);
         for (int64_t j = 0; j < p.s_k; ++j)
-          std::copy(src + j * attention_ld(p, p.d_v), src + j * attention_ld(p, p.d_v) + p.d_v, slot + lay.v + j * p.d_v);
+          std::copy(src + j * ld_src, src + j * ld_src + p.d_v, slot + lay.v + j * p.d_v);
       }
       packed = b;
     }

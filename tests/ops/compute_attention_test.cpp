@@ -260,7 +260,8 @@ TEST(ComputeAttention, TokenMajorShapesAndErrors) {
   EXPECT_EQ(ok.out_info().shape, (Shape{2, 5, 3, 4}));
   EXPECT_EQ(ok.macs(), uint64_t{2 * 3 * 5 * 7 * (8 + 4)});
   expect_error(tm({2, 5, 3, 8}, {2, 7, 3, 8}, {2, 7, 3, 4}, false, 2).infer(), {"'token_major' = 2", "0 or 1"});
-  expect_error(tm({2, 5, 3, 8}, {2, 8, 3, 7}, {2, 7, 3, 4}, true).infer(), {"token_major = 1", "k_transposed must be 0"});
+  expect_error(tm({2, 5, 3, 8}, {2, 8, 3, 7}, {2, 7, 3, 4}, true).infer(),
+               {"token_major = 1", "k_transposed must be 0"});
   expect_error(tm({5, 8}, {7, 8}, {7, 4}).infer(), {"rank >= 3", "[..., S_q, H, D]"});
   expect_error(tm({2, 5, 3, 8}, {2, 7, 4, 8}, {2, 7, 3, 4}).infer(), {"same head count H", "axis 2"});
   expect_error(tm({2, 5, 3, 8}, {2, 7, 3, 6}, {2, 7, 3, 4}).infer(), {"D = 6"});
@@ -275,7 +276,8 @@ TEST(ComputeAttention, TokenMajorRunsAsTheHeadMajorTransposed) {
   const auto q = testing::random_floats(static_cast<size_t>(qs.numel()), 41);
   const auto k = testing::random_floats(static_cast<size_t>(ks.numel()), 42);
   const auto v = testing::random_floats(static_cast<size_t>(vs.numel()), 43);
-  const auto q_tm = swap_middle(q, n, h, sq, d), k_tm = swap_middle(k, n, h, sk, d), v_tm = swap_middle(v, n, h, sk, dv);
+  const auto q_tm = swap_middle(q, n, h, sq, d), k_tm = swap_middle(k, n, h, sk, d);
+  const auto v_tm = swap_middle(v, n, h, sk, dv);
   AttentionQ8Quant qq;
   qq.q_scale = 2.f / 255.f;
   qq.q_zero_point = 128;
