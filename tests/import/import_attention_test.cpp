@@ -21,6 +21,8 @@ namespace synet {
 namespace {
 
 using testing::OnnxBuilder;
+using testing::find_node;
+using testing::node_ops;
 using testing::randf;
 
 // The folded graph's first output.
@@ -33,18 +35,6 @@ ImportOptions unfused() {
   ImportOptions o;
   o.fuse = false;
   return o;
-}
-
-std::vector<OpType> ops(const Graph& g) {
-  std::vector<OpType> r;
-  for (const Node& n : g.nodes) r.push_back(n.op);
-  return r;
-}
-
-const Node* find_op(const Graph& g, OpType op) {
-  for (const Node& n : g.nodes)
-    if (n.op == op) return &n;
-  return nullptr;
 }
 
 void expect_same_outputs(const OnnxBuilder& b, const std::map<std::string, std::vector<float>>& in) {
@@ -77,7 +67,7 @@ TEST(FuseAttention, DivOnQAndTransposedK) {
 
   auto g = b.import();
   ASSERT_TRUE(g.ok()) << g.status().to_string();
-  ASSERT_EQ(ops(*g), std::vector<OpType>{OpType::kAttention});
+  ASSERT_EQ(node_ops(*g), std::vector<OpType>{OpType::kAttention});
   const Node& n = g->nodes[0];
   EXPECT_FLOAT_EQ(n.attr_float("scale", 0.f), 1.f / std::sqrt(static_cast<float>(kD)));
   EXPECT_EQ(n.attr_int("k_transposed", 0), 0);
@@ -104,7 +94,7 @@ TEST(FuseAttention, HeadSplitTransposeIsRewritten) {
 
   auto g = b.import();
   ASSERT_TRUE(g.ok()) << g.status().to_string();
-  ASSERT_EQ(ops(*g), (std::vector<OpType>{OpType::kTranspose, OpType::kAttention}));
+  ASSERT_EQ(node_ops(*g), (std::vector<OpType>{OpType::kTranspose, OpType::kAttention}));
   EXPECT_EQ(g->nodes[0].attr_ints("perm"), (std::vector<int64_t>{1, 0, 2}));
   EXPECT_EQ(g->tensors[static_cast<size_t>(g->nodes[0].outputs[0])].shape, (Shape{kH, kSk, kD}));
   EXPECT_EQ(g->nodes[1].attr_int("k_transposed", 0), 0);
@@ -131,7 +121,7 @@ TEST(FuseAttention, ScaleSplitOverBothOperands) {
 
   auto g = b.import();
   ASSERT_TRUE(g.ok()) << g.status().to_string();
-  ASSERT_EQ(ops(*g), std::vector<OpType>{OpType::kAttention});
+  ASSERT_EQ(node_ops(*g), std::vector<OpType>{OpType::kAttention});
   EXPECT_NEAR(g->nodes[0].attr_float("scale", 0.f), 0.36f, 1e-6f);
   expect_same_outputs(b, {{"q", randf(kH * kS * kD, 7)},
                           {"k", randf(kH * kSk * kD, 8)},
@@ -154,7 +144,7 @@ TEST(FuseAttention, PreTransposedKAndScaleAfterMatMul) {
 
   auto g = b.import();
   ASSERT_TRUE(g.ok()) << g.status().to_string();
-  ASSERT_EQ(ops(*g), std::vector<OpType>{OpType::kAttention});
+  ASSERT_EQ(node_ops(*g), std::vector<OpType>{OpType::kAttention});
   EXPECT_EQ(g->nodes[0].attr_int("k_transposed", 0), 1);
   EXPECT_FLOAT_EQ(g->nodes[0].attr_float("scale", 0.f), 0.3f);
   expect_same_outputs(b, {{"q", randf(kH * kS * kD, 10)},
@@ -175,7 +165,7 @@ TEST(FuseAttention, NoScaleTwoDimensional) {
   b.output("y");
   auto g = b.import();
   ASSERT_TRUE(g.ok()) << g.status().to_string();
-  ASSERT_EQ(ops(*g), std::vector<OpType>{OpType::kAttention});
+  ASSERT_EQ(node_ops(*g), std::vector<OpType>{OpType::kAttention});
   EXPECT_FLOAT_EQ(g->nodes[0].attr_float("scale", 0.f), 1.f);
   expect_same_outputs(b, {{"q", randf(kS * kD, 13)}, {"k", randf(kSk * kD, 14)}, {"v", randf(kSk * kDv, 15)}});
 }
@@ -196,10 +186,10 @@ TEST(FuseAttention, SharedTransposeIsKeptAsKt) {
   b.output("kt_relu");
   auto g = b.import();
   ASSERT_TRUE(g.ok()) << g.status().to_string();
-  const Node* att = find_op(*g, OpType::kAttention);
+  const Node* att = find_node(*g, OpType::kAttention);
   ASSERT_NE(att, nullptr);
   EXPECT_EQ(att->attr_int("k_transposed", 0), 1);
-  EXPECT_NE(find_op(*g, OpType::kTranspose), nullptr);
+  EXPECT_NE(find_node(*g, OpType::kTranspose), nullptr);
 }
 
 struct Negative {
@@ -282,8 +272,8 @@ TEST(FuseAttention, LeavesPatternsItCannotTakeUnfused) {
     c.build(b);
     auto g = b.import();
     ASSERT_TRUE(g.ok()) << g.status().to_string();
-    EXPECT_EQ(find_op(*g, OpType::kAttention), nullptr);
-    EXPECT_NE(find_op(*g, OpType::kSoftmax), nullptr);
+    EXPECT_EQ(find_node(*g, OpType::kAttention), nullptr);
+    EXPECT_NE(find_node(*g, OpType::kSoftmax), nullptr);
   }
 }
 
@@ -299,7 +289,7 @@ TEST(FuseAttention, PerHeadScaleStaysOutside) {
   b.output("y");
   auto g = b.import();
   ASSERT_TRUE(g.ok()) << g.status().to_string();
-  ASSERT_EQ(ops(*g), (std::vector<OpType>{OpType::kMul, OpType::kAttention}));
+  ASSERT_EQ(node_ops(*g), (std::vector<OpType>{OpType::kMul, OpType::kAttention}));
   EXPECT_FLOAT_EQ(g->nodes[1].attr_float("scale", 0.f), 1.f);
   expect_same_outputs(b, {{"q", randf(kH * kS * kD, 16)},
                           {"k", randf(kH * kSk * kD, 17)},
@@ -330,7 +320,7 @@ TEST(FuseAttention, DeployFileRunsInSessionOnEveryKernelSet) {
 
   auto fused = b.import();
   ASSERT_TRUE(fused.ok());
-  ASSERT_EQ(ops(*fused), std::vector<OpType>{OpType::kAttention});
+  ASSERT_EQ(node_ops(*fused), std::vector<OpType>{OpType::kAttention});
   for (const char* isa : {"scalar", ""}) {
     SCOPED_TRACE(*isa ? isa : "best");
     const std::vector<float> out = testing::run_deployed(*fused, in, isa, "y");
@@ -349,7 +339,7 @@ TEST(FuseAttention, NoFuseOptionKeepsTheChain) {
   b.output("y");
   auto g = b.import(unfused());
   ASSERT_TRUE(g.ok());
-  EXPECT_EQ(ops(*g), (std::vector<OpType>{OpType::kTranspose, OpType::kMatMul, OpType::kSoftmax, OpType::kMatMul}));
+  EXPECT_EQ(node_ops(*g), (std::vector<OpType>{OpType::kTranspose, OpType::kMatMul, OpType::kSoftmax, OpType::kMatMul}));
 }
 
 }  // namespace

@@ -17,21 +17,11 @@ namespace synet {
 namespace {
 
 using testing::OnnxBuilder;
+using testing::find_node;
+using testing::node_ops;
 using testing::randf;
 
 constexpr int64_t kH = 3, kS = 7, kSk = 150, kD = 8, kDv = 5;  // 150 keys: two key tiles
-
-std::vector<OpType> ops(const Graph& g) {
-  std::vector<OpType> r;
-  for (const Node& n : g.nodes) r.push_back(n.op);
-  return r;
-}
-
-const Node* find_op(const Graph& g, OpType op) {
-  for (const Node& n : g.nodes)
-    if (n.op == op) return &n;
-  return nullptr;
-}
 
 std::vector<float> folded(Graph g, const std::map<std::string, std::vector<float>>& in) {
   auto outs = testing::fold_with_inputs(std::move(g), in);
@@ -75,7 +65,7 @@ TEST(AttentionTokenMajor, VitHeadSplitTransposesAreDropped) {
   vit_attention(b);
   auto g = b.import();
   ASSERT_TRUE(g.ok()) << g.status().to_string();
-  ASSERT_EQ(ops(*g), std::vector<OpType>{OpType::kAttention});
+  ASSERT_EQ(node_ops(*g), std::vector<OpType>{OpType::kAttention});
   const Node& n = g->nodes[0];
   EXPECT_EQ(n.attr_int("token_major", 0), 1);
   EXPECT_EQ(n.attr_int("k_transposed", 0), 0);
@@ -123,7 +113,7 @@ TEST(AttentionTokenMajor, SdpaFourDimensionalLayout) {
                                                         {"v_lin", randf(kB * kSk * kH * kDv, 6)}};
   auto g = b.import();
   ASSERT_TRUE(g.ok()) << g.status().to_string();
-  ASSERT_EQ(ops(*g), std::vector<OpType>{OpType::kAttention});
+  ASSERT_EQ(node_ops(*g), std::vector<OpType>{OpType::kAttention});
   EXPECT_EQ(g->nodes[0].attr_int("token_major", 0), 1);
   ImportOptions plain;
   plain.fuse = false;
@@ -142,7 +132,7 @@ TEST(AttentionTokenMajor, KeepsTransposesItCannotDrop) {
     vit_attention(b, /*extra_reader=*/true);
     auto g = b.import();
     ASSERT_TRUE(g.ok()) << g.status().to_string();
-    const Node* att = find_op(*g, OpType::kAttention);
+    const Node* att = find_node(*g, OpType::kAttention);
     ASSERT_NE(att, nullptr);
     EXPECT_EQ(att->attr_int("token_major", 0), 0);
   }
@@ -152,7 +142,7 @@ TEST(AttentionTokenMajor, KeepsTransposesItCannotDrop) {
     vit_attention(b, false, /*output_transpose=*/false);
     auto g = b.import();
     ASSERT_TRUE(g.ok()) << g.status().to_string();
-    const Node* att = find_op(*g, OpType::kAttention);
+    const Node* att = find_node(*g, OpType::kAttention);
     ASSERT_NE(att, nullptr);
     EXPECT_EQ(att->attr_int("token_major", 0), 0);
   }

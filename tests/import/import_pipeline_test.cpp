@@ -18,6 +18,7 @@ namespace synet {
 namespace {
 
 using testing::OnnxBuilder;
+using testing::node_ops;
 using testing::ops_available;
 
 std::vector<float> random_floats(size_t n, uint32_t seed, float lo = -1.f, float hi = 1.f) {
@@ -57,12 +58,6 @@ ImportOptions unfused() {
   return o;
 }
 
-std::vector<OpType> ops(const Graph& g) {
-  std::vector<OpType> r;
-  for (const Node& n : g.nodes) r.push_back(n.op);
-  return r;
-}
-
 TEST(ImportPipeline, ConvBatchNormAddReluFusesAndMatches) {
   if (!ops_available({OpType::kConv, OpType::kBatchNormalization, OpType::kAdd, OpType::kRelu}))
     GTEST_SKIP() << "ops not registered yet";
@@ -85,7 +80,7 @@ TEST(ImportPipeline, ConvBatchNormAddReluFusesAndMatches) {
 
   auto fused = b.import();
   ASSERT_TRUE(fused.ok()) << fused.status().to_string();
-  ASSERT_EQ(ops(*fused), std::vector<OpType>{OpType::kConv});
+  ASSERT_EQ(node_ops(*fused), std::vector<OpType>{OpType::kConv});
   EXPECT_EQ(fused->nodes[0].attr_string("activation", ""), "relu");
   ASSERT_EQ(fused->nodes[0].inputs.size(), 4u);
   EXPECT_EQ(fused->tensors[static_cast<size_t>(fused->nodes[0].inputs[3])].name, "x");
@@ -134,7 +129,7 @@ TEST(ImportPipeline, LayerNormAndGeluAreRecognised) {
 
   auto fused = b.import();
   ASSERT_TRUE(fused.ok()) << fused.status().to_string();
-  EXPECT_EQ(ops(*fused), (std::vector<OpType>{OpType::kLayerNormalization, OpType::kGelu}));
+  EXPECT_EQ(node_ops(*fused), (std::vector<OpType>{OpType::kLayerNormalization, OpType::kGelu}));
   auto plain = b.import(unfused());
   ASSERT_TRUE(plain.ok()) << plain.status().to_string();
   EXPECT_EQ(plain->nodes.size(), 14u);

@@ -144,6 +144,18 @@ inline std::vector<float> randf(size_t n, uint32_t seed) {
   return v;
 }
 
+// The graph's node types in order, and its first node of type `op` (null if none).
+inline std::vector<OpType> node_ops(const Graph& g) {
+  std::vector<OpType> r;
+  for (const Node& n : g.nodes) r.push_back(n.op);
+  return r;
+}
+inline const Node* find_node(const Graph& g, OpType op) {
+  for (const Node& n : g.nodes)
+    if (n.op == op) return &n;
+  return nullptr;
+}
+
 // Binds every graph input to data (by name) and folds the graph with the
 // reference kernels (the importer's constant folder as interpreter); returns
 // every graph output, in order (empty after a failed expectation).
