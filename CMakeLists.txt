@@ -84,6 +84,11 @@ add_library(synet_eval STATIC apps/eval/traversability_metrics.cpp)
 target_include_directories(synet_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps/eval)
 synet_set_warnings(synet_eval)
 
+# ---- the register-only FMA loop: the kernel benches' peak, `synet bench --floor` (no deps) ----
+add_library(synet_fma_loop STATIC bench/fma_peak.cpp bench/peak_loop.cpp)
+target_include_directories(synet_fma_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/bench)
+synet_set_warnings(synet_fma_loop)
+
 # ---- firmware bridge: traversability grids and the STOP decision (Eigen) ----
 add_subdirectory(firmware_bridge/grid)
 
@@ -112,7 +117,7 @@ if(SYNET_BUILD_TOOLS)
   file(GLOB SYNET_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/synet/*.cpp)
   add_executable(synet ${SYNET_APP_SOURCES})
   target_link_libraries(synet PRIVATE synet_runtime synet_internal synet_onnx_import synet_npy synet_vision synet_eval
-                        synet_quantizer synet_qdq_export)
+                        synet_quantizer synet_qdq_export synet_fma_loop)
   synet_set_warnings(synet)
   # OpenCV DNN is only a peer for `synet bench --compare`; the runtime never links it.
   option(SYNET_WITH_OPENCV "Link OpenCV DNN into the synet CLI for bench --compare" ON)

@@ -2,9 +2,9 @@
 # FMA peak that fma_peak.cpp measures on this machine at start-up.
 find_package(benchmark REQUIRED)
 
-add_library(synet_fma_peak STATIC fma_peak.cpp peak_loop.cpp bench_main.cpp)
+add_library(synet_fma_peak STATIC bench_main.cpp)
 target_include_directories(synet_fma_peak PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(synet_fma_peak PUBLIC synet_runtime synet_internal benchmark::benchmark)
+target_link_libraries(synet_fma_peak PUBLIC synet_fma_loop synet_runtime synet_internal benchmark::benchmark)
 synet_set_warnings(synet_fma_peak)
 
 add_executable(synet_sgemm_bench sgemm_bench.cpp)

@@ -73,11 +73,16 @@ Loop pick_loop() {
 
 }  // namespace
 
-FmaPeak measure_fma_peak(double seconds) {
+FmaLoop fma_loop() {
   const Loop loop = pick_loop();
+  return {loop.isa, loop.fn, static_cast<double>(kChains) * loop.lanes * 2};
+}
+
+FmaPeak measure_fma_peak(double seconds) {
+  const FmaLoop loop = fma_loop();
   FmaPeak p;
   p.isa = loop.isa;
-  const PeakResult r = measure_peak_loop(loop.fn, static_cast<double>(kChains) * loop.lanes * 2 * 1e-9, seconds);
+  const PeakResult r = measure_peak_loop(loop.fn, loop.flops_per_iter * 1e-9, seconds);
   p.gflops_1t = r.per_s_1t;
   p.gflops_2t = r.per_s_2t;
   return p;

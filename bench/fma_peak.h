@@ -3,7 +3,19 @@
 // "% of peak" for the CPU they actually run on rather than a spec-sheet number.
 #pragma once
 
+#include "peak_loop.h"
+
 namespace synet::bench {
+
+// The loop measure_fma_peak times, for the widest vector FMA this CPU has:
+// fn(iters) runs iters x flops_per_iter floating-point operations from
+// registers only. `synet bench --floor` times it beside a model's runs.
+struct FmaLoop {
+  const char* isa = "scalar";
+  PeakLoopFn fn = nullptr;
+  double flops_per_iter = 0;
+};
+FmaLoop fma_loop();
 
 struct FmaPeak {
   const char* isa = "scalar";  // widest vector FMA the loop used

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "bench_compare.h"
+#include "bench_floor.h"
 #include "bench_inputs.h"
 #include "bench_profile.h"
 #include "bench_stats.h"
@@ -29,9 +30,15 @@ bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-bool timed_runs(Session& session, long long runs, std::vector<double>* ms, std::string* error) {
+// With a floor loop, each model run is followed by one run of the loop, so
+// both see the same minutes of the machine. Each waits out the other's pool
+// spin first (FloorLoop::settle), so neither competes with idle spinners.
+bool timed_runs(Session& session, long long runs, std::vector<double>* ms, std::string* error,
+                FloorLoop* floor = nullptr, std::vector<double>* floor_ms = nullptr) {
   ms->reserve(static_cast<size_t>(runs));
+  if (floor != nullptr) floor_ms->reserve(static_cast<size_t>(runs));
   for (long long i = 0; i < runs; ++i) {
+    if (floor != nullptr) FloorLoop::settle();
     auto t0 = std::chrono::steady_clock::now();
     Status st = session.run();
     auto t1 = std::chrono::steady_clock::now();
@@ -40,7 +47,21 @@ bool timed_runs(Session& session, long long runs, std::vector<double>* ms, std::
       return false;
     }
     ms->push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    if (floor != nullptr) {
+      FloorLoop::settle();
+      floor_ms->push_back(floor->run_ms());
+    }
   }
+  return true;
+}
+
+// The model's latency the floor loop is sized to: the median of three runs
+// after the warm-up.
+bool model_latency_ms(Session& session, double* out, std::string* error) {
+  std::vector<double> ms;
+  if (!timed_runs(session, 3, &ms, error)) return false;
+  std::sort(ms.begin(), ms.end());
+  *out = ms[1];
   return true;
 }
 
@@ -115,6 +136,23 @@ bool open_baseline(const std::string& path, const std::vector<std::string>& shap
   return true;
 }
 
+double spread(const LatencyStats& s) { return s.p50_ms > 0 ? s.p99_ms / s.p50_ms : 0; }
+
+std::string floor_json(const FloorLoop& f, const LatencyStats& fs, const LatencyStats& model) {
+  return "{\"loop\":\"fma_" + std::string(f.isa()) + "\",\"threads\":" + std::to_string(f.threads()) +
+         ",\"iters\":" + std::to_string(f.iters()) + ",\"latency\":" + stats_json(fs) +
+         ",\"p99_over_p50\":" + json_number(spread(fs)) + ",\"synet_p99_over_p50\":" + json_number(spread(model)) +
+         "}";
+}
+
+void print_floor(const FloorLoop& f, const LatencyStats& fs, const LatencyStats& model) {
+  std::printf("\nfloor      register-only FMA loop (%s, %d threads), one run after each timed run\n", f.isa(),
+              f.threads());
+  std::printf("floor ms   min %.3f  p50 %.3f  p90 %.3f  p99 %.3f  max %.3f\n", fs.min_ms, fs.p50_ms, fs.p90_ms,
+              fs.p99_ms, fs.max_ms);
+  std::printf("p99 / p50  synet %.3f, floor %.3f (constant work on this machine)\n", spread(model), spread(fs));
+}
+
 }  // namespace
 
 int cmd_bench(int argc, char** argv) {
@@ -131,6 +169,9 @@ int cmd_bench(int argc, char** argv) {
       {"--profile-runs", "", true, false, "profiled runs averaged by --profile (default 10)"},
       {"--trace", "", true, false, "FILE.json: Chrome trace (chrome://tracing, Perfetto) of a profiled run"},
       {"--compare", "", false, false, "also time OpenCV DNN and ONNX Runtime on the same ONNX model"},
+      {"--floor", "", false, false,
+       "after every timed run, time a register-only FMA loop of the same length on the same threads: the "
+       "machine's own p99/p50 for constant work"},
       {"--onnx", "", true, false, "the ONNX model for --compare when MODEL is a .synet file"},
       {"--baseline", "", true, false,
        "with --compare: a second model (.synet|.onnx, same inputs) timed in the same rotation, e.g. the FP32 "
@@ -200,6 +241,10 @@ int cmd_bench(int argc, char** argv) {
     std::fprintf(stderr, "synet bench: --without leaves a framework out of --compare; add --compare\n");
     return 2;
   }
+  if (args.has("--floor") && compare) {
+    std::fprintf(stderr, "synet bench: --floor is timed beside synet's own runs; run it without --compare\n");
+    return 2;
+  }
   if (args.has("--baseline") && !compare) {
     std::fprintf(stderr, "synet bench: --baseline is timed inside the --compare rotation; add --compare\n");
     return 2;
@@ -263,11 +308,27 @@ int cmd_bench(int argc, char** argv) {
       return 1;
     }
     ms = cmp[0].ms;
-  } else if (!timed_runs(session, runs, &ms, &err)) {
+  } else if (!args.has("--floor") && !timed_runs(session, runs, &ms, &err)) {
     std::fprintf(stderr, "synet bench: %s\n", err.c_str());
     return 1;
   }
+  std::unique_ptr<FloorLoop> floor;
+  std::vector<double> floor_ms;
+  if (args.has("--floor")) {
+    double model_ms = 0;
+    bool ok = model_latency_ms(session, &model_ms, &err);
+    if (ok) {
+      floor = std::make_unique<FloorLoop>(session.num_threads());
+      floor->calibrate(model_ms);
+      ok = timed_runs(session, runs, &ms, &err, floor.get(), &floor_ms);
+    }
+    if (!ok) {
+      std::fprintf(stderr, "synet bench: %s\n", err.c_str());
+      return 1;
+    }
+  }
   const LatencyStats stats = compute_stats(ms);
+  const LatencyStats floor_stats = compute_stats(floor_ms);
   if (args.has("--plot")) {
     app::PlotSpec ps;
     ps.title = "synet bench: " + model_path + " (" + std::to_string(ms.size()) + " runs, " +
@@ -309,6 +370,7 @@ int cmd_bench(int argc, char** argv) {
     if (profile) s += ",\"profile\":" + profile_json(prof);
     if (args.has("--trace")) s += ",\"trace\":" + json_string(args.get("--trace"));
     if (compare) s += ",\"compare\":" + compare_json(cmp);
+    if (floor) s += ",\"floor\":" + floor_json(*floor, floor_stats, stats);
     std::printf("%s}\n", s.c_str());
     return 0;
   }
@@ -323,6 +385,7 @@ int cmd_bench(int argc, char** argv) {
   if (args.has("--trace")) std::printf("\ntrace      %s (open in chrome://tracing or ui.perfetto.dev)\n",
                                        args.get("--trace").c_str());
   if (compare) print_compare(cmp, stdout);
+  if (floor) print_floor(*floor, floor_stats, stats);
   return 0;
 }
 

@@ -116,4 +116,29 @@ echo "$out" | grep -q "add --compare" || fail "unclear error: $out"
 out=$("$synet" bench "$model" --runs 2 --compare --node /nonexistent/node --baseline "$work/none.synet" 2>&1) \
   && fail "a missing --baseline file ran"
 echo "$out" | grep -q "baseline.*none.synet" || fail "unclear error: $out"
+
+# --floor: a register-only FMA loop after every timed run, sized to the
+# model's latency (within 4x either way, so a broken calibration fails
+# while a busy machine does not), and its spread beside synet's.
+"$synet" bench "$model" --runs 6 --warmup 1 --threads 2 --floor --json > "$work/floor.json" || fail "--floor exited $?"
+cat "$work/floor.json"
+if command -v python3 >/dev/null 2>&1; then
+  python3 -c '
+import json, sys
+b = json.load(open(sys.argv[1]))
+f = b["floor"]
+assert f["threads"] == 2 and f["loop"].startswith("fma_") and f["iters"] > 0, f
+assert f["latency"]["runs"] == 6 and b["latency"]["runs"] == 6, f
+assert 0.25 < f["latency"]["p50_ms"] / b["latency"]["p50_ms"] < 4, (f["latency"], b["latency"])
+assert abs(f["p99_over_p50"] - f["latency"]["p99_ms"] / f["latency"]["p50_ms"]) < 1e-3, f
+assert abs(f["synet_p99_over_p50"] - b["latency"]["p99_ms"] / b["latency"]["p50_ms"]) < 1e-3, f
+' "$work/floor.json" || fail "--floor JSON"
+else
+  grep -q '"floor":{"loop":"fma_' "$work/floor.json" || fail "no floor in --json"
+fi
+"$synet" bench "$model" --runs 3 --warmup 0 --floor > "$work/floor.txt" || fail "--floor (text) exited $?"
+grep -q "^floor ms   min" "$work/floor.txt" || fail "--floor lost its latency line"
+grep -q "^p99 / p50  synet .*, floor " "$work/floor.txt" || fail "--floor lost its spread line"
+out=$("$synet" bench "$model" --runs 2 --floor --compare 2>&1) && fail "--floor with --compare ran"
+echo "$out" | grep -q "without --compare" || fail "unclear --floor error: $out"
 echo "bench CLI OK"
