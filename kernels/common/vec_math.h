@@ -9,6 +9,13 @@
 //          1 <= |x|     erf(x) = 1 - e^(-x^2) * Q(|x| - 2.46), Q degree 9 on [1, 3.92]
 //                       (Q ~ erfc(x) e^(x^2), smooth there); |x| >= 3.92 gives +-1.
 //          max |error| vs std::erf about 1.4e-7 (tests bound it by 3e-7).
+//   verf_rational (GELU only): erf(x) = x P(x^2) / Q(x^2), P and Q degree 5,
+//          |x| clamped to 3.92 and the result to [-1, 1], so erf(+-3.92) and
+//          beyond are +-1 exactly. Fitted by scripts/fit_erf_rational.py
+//          (Lawson-weighted least squares in double: 1.6e-8; then the float
+//          coefficients moved by ulps against float evaluation with FMA):
+//          max |error| 3.0e-7 on a dense grid, against verf's 1.4e-7, for
+//          17 vector operations instead of ~45 (2.4x faster, AVX-512).
 //   vtanh: |x| < 0.8    tanh(x) = x + x^3 * P(x^2), P degree 5 (relative ~9e-8);
 //          |x| >= 0.8   tanh(x) = 1 - 2 / (e^(2|x|) + 1); |x| >= 9 gives +-1.
 //          max |error| about 1e-7 (tests bound it by 3e-7).
@@ -69,9 +76,31 @@ inline VecF vtanh(VecF x) {
 // 1 / (1 + e^-x): vexp's clamp keeps the far tails finite (~3e-39 and 1).
 inline VecF vsigmoid(VecF x) { return VecF::set1(1.f) / (VecF::set1(1.f) + vexp(vneg(x))); }
 
+// One rational instead of verf's two branches and an exp. Its larger error
+// (3.0e-7) reaches GELU scaled by x / 2 (gelu_vec_test's bound), and GELU is
+// the costliest op outside the GEMMs in a ViT (12 x 197 x 3072 values).
+inline VecF verf_rational(VecF x) {
+  const VecF c = VecF::set1(3.92f), one = VecF::set1(1.f);
+  const VecF t = vmin(c, vmax(vneg(c), x));  // constants first: NaN passes
+  const VecF u = t * t;
+  VecF p = VecF::set1(2.034733825e-06f);
+  p = fmadd(p, u, VecF::set1(2.874787315e-04f));
+  p = fmadd(p, u, VecF::set1(3.868313041e-03f));
+  p = fmadd(p, u, VecF::set1(5.306044221e-02f));
+  p = fmadd(p, u, VecF::set1(1.927637458e-01f));
+  p = fmadd(p, u, VecF::set1(1.128378987e+00f));
+  VecF q = VecF::set1(3.807059329e-05f);
+  q = fmadd(q, u, VecF::set1(1.188110909e-03f));
+  q = fmadd(q, u, VecF::set1(1.517226920e-02f));
+  q = fmadd(q, u, VecF::set1(1.150844842e-01f));
+  q = fmadd(q, u, VecF::set1(5.041641593e-01f));
+  q = fmadd(q, u, one);
+  return vmin(one, vmax(vneg(one), (t * p) / q));
+}
+
 // 0.5 x (1 + erf(x / sqrt 2)), in the reference's order of operations.
 inline VecF vgelu(VecF x) {
-  const VecF e = verf(x * VecF::set1(0.70710678118654752440f));
+  const VecF e = verf_rational(x * VecF::set1(0.70710678118654752440f));
   return (VecF::set1(0.5f) * x) * (VecF::set1(1.f) + e);
 }
 

@@ -2,9 +2,10 @@
 // no tanh form to vectorise): each optimized kernel set against the
 // reference (std::erf) over lengths with every vector tail and inputs out to
 // +-10. Tolerance: |error| <= 2e-7 * |x| + 4e-7 * |y| + 1e-30, which is what
-// vec_math.h's verf (|error| <= 3e-7, tested in unary_vec_test.cpp) allows
-// through 0.5 * x * (1 + erf(x / sqrt 2)). One vs three threads must be
-// bit-identical.
+// an erf with |error| <= 3e-7 allows through 0.5 * x * (1 + erf(x / sqrt 2)):
+// GELU's is vec_math.h's verf_rational (3.0e-7 on the fitting script's grid;
+// this test is its accuracy test: one coefficient off by 2e-4 relative fails
+// it). One vs three threads must be bit-identical.
 #include <gtest/gtest.h>
 
 #include <cmath>
