@@ -279,6 +279,42 @@ SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n,
   return sgemm_plan_for(p.uk, cpu, m, n, k, num_threads);
 }
 
+namespace {
+
+// Even K blocks of at most kc_max (a multiple of 8), and the M block that
+// keeps a packed A block (mc x kc) in half of L2.
+void set_blocks(SgemmPlan& p, int64_t kc_max, size_t l2) {
+  const int64_t k = std::max<int64_t>(p.k, 1);
+  const int64_t blocks = ceil_div(k, kc_max);
+  p.kc = std::min(k, round_up(ceil_div(k, blocks), 4));
+  const int64_t mc_max =
+      std::max<int64_t>(p.uk.mr, static_cast<int64_t>(l2 / 2 / (sizeof(float) * p.kc)) / p.uk.mr * p.uk.mr);
+  p.mc = std::min(mc_max, round_up(std::max<int64_t>(p.m, 1), p.uk.mr));
+}
+
+size_t l2_bytes(const CpuFeatures* cpu) {
+  return cpu != nullptr && cpu->l2_bytes != 0 ? cpu->l2_bytes : kFallbackL2;
+}
+
+}  // namespace
+
+// The linear layers' A is re-packed per run and B (the weights) comes from
+// DRAM once per run, so what a K block costs is another pass over C and
+// another micro-kernel prologue and epilogue per tile, not B leaving L1: the
+// 8x48 kernel loads 3 lines of B per 24 FMAs, which the L2 streams keep up
+// with. vit_b16 in the model (2 threads, `--compare --baseline`, paired
+// blocks): B panels of a quarter of L2 (fc1, qkv and the output projection
+// in one K block, fc2 in three of 1024) ran 1.04-1.09x faster than panels
+// in L1 (fc2 in 16 blocks of 192) in four runs. The convolutions keep
+// sgemm_plan's rule, measured on them.
+SgemmPlan sgemm_plan_linear(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k, int num_threads) {
+  SgemmPlan p = sgemm_plan(isa, cpu, m, n, k, num_threads);
+  const size_t l2 = l2_bytes(cpu);
+  const int64_t kc_max = std::clamp<int64_t>(static_cast<int64_t>(l2 / 4 / (sizeof(float) * p.uk.nr)) / 8 * 8, 16, 1024);
+  if (kc_max > p.kc) set_blocks(p, kc_max, l2);
+  return p;
+}
+
 SgemmPlan sgemm_plan_for(const SgemmUkernel& uk, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k,
                          int num_threads) {
   SgemmPlan p;

@@ -77,9 +77,11 @@ void expect_close(const std::vector<float>& got, const std::vector<float>& want,
 }
 
 // Runs C = A·B through the driver with the requested operand forms.
+// linear: the linear layers' plan (sgemm_plan_linear: longer K blocks).
 std::vector<float> run_driver(IsaLevel isa, const Problem& p, bool pack_a, bool pack_b, bool trans_a, bool trans_b,
-                              int threads, ThreadPool* pool) {
-  const SgemmPlan plan = sgemm_plan(isa, nullptr, p.m, p.n, p.k, threads);
+                              int threads, ThreadPool* pool, bool linear = false) {
+  const SgemmPlan plan = linear ? sgemm_plan_linear(isa, nullptr, p.m, p.n, p.k, threads)
+                                : sgemm_plan(isa, nullptr, p.m, p.n, p.k, threads);
   // Transposed copies, when the operand is to be read transposed.
   std::vector<float> at(p.a.size()), bt(p.b.size());
   for (int64_t i = 0; i < p.m; ++i)
@@ -194,6 +196,61 @@ TEST_P(SgemmIsaTest, ModelShapes) {
   {
     const Problem p = make_problem(197, 768, 768, Ep::kColBias, rng);
     expect_close(run_driver(GetParam(), p, false, true, false, false, 2, &pool), run_ref(p), 768, "vit");
+  }
+}
+
+// The linear layers' plan: raw A times packed B with K blocks several times
+// longer than sgemm_plan's (K = 2500 makes 4 of 628 with the default 512 KB
+// L2), against the reference, with every epilogue, odd M and N and a
+// transposed A, and bit for bit the same on one thread and two.
+TEST_P(SgemmIsaTest, LinearPlanLongKBlocks) {
+  std::mt19937 rng(4321);
+  ThreadPool pool(2);
+  const int64_t shapes[][3] = {{37, 101, 2500}, {197, 50, 1031}, {1, 77, 3072}, {9, 1, 700}};
+  int idx = 0;
+  for (const auto& s : shapes) {
+    const int64_t m = s[0], n = s[1], k = s[2];
+    const SgemmPlan lin = sgemm_plan_linear(GetParam(), nullptr, m, n, k, 2);
+    EXPECT_GE(lin.kc, sgemm_plan(GetParam(), nullptr, m, n, k, 2).kc);
+    const Problem p = make_problem(m, n, k, kAllEps[idx % 7], rng);
+    const bool trans_a = idx % 2 == 1;
+    ++idx;
+    const std::string what = "m=" + std::to_string(m) + " n=" + std::to_string(n) + " k=" + std::to_string(k);
+    const auto two = run_driver(GetParam(), p, false, true, trans_a, false, 2, &pool, true);
+    expect_close(two, run_ref(p), k, what);
+    const auto one = run_driver(GetParam(), p, false, true, trans_a, false, 1, nullptr, true);
+    EXPECT_EQ(0, std::memcmp(one.data(), two.data(), one.size() * sizeof(float))) << "threads changed bits: " << what;
+  }
+}
+
+// sgemm_plan_linear: B panels of at most a quarter of L2 and 1024 deep, even
+// K blocks, never shorter than sgemm_plan's, the same for any thread count,
+// and the packed A block (mc x kc) still in half of L2.
+TEST(SgemmPlan, LinearKBlocksStreamBFromL2) {
+  CpuFeatures cpu;
+  cpu.l1d_bytes = 48 * 1024;
+  cpu.l2_bytes = 1024 * 1024;
+  for (IsaLevel isa : {IsaLevel::kScalar, IsaLevel::kAvx512}) {
+    const int nr = sgemm_ukernel(isa).nr;
+    for (int64_t k : {64, 768, 3072, 5000}) {
+      const SgemmPlan lin = sgemm_plan_linear(isa, &cpu, 197, 768, k, 2);
+      const SgemmPlan std_plan = sgemm_plan(isa, &cpu, 197, 768, k, 2);
+      const std::string what = std::string(isa_name(isa)) + " k=" + std::to_string(k);
+      EXPECT_LE(lin.kc * nr * static_cast<int64_t>(sizeof(float)), static_cast<int64_t>(cpu.l2_bytes / 4)) << what;
+      EXPECT_LE(lin.kc, std::min<int64_t>(k, 1024)) << what;
+      EXPECT_GE(lin.kc, std_plan.kc) << what;
+      const int64_t blocks = (k + lin.kc - 1) / lin.kc;
+      EXPECT_LT(k - (blocks - 1) * lin.kc, lin.kc + 4) << what;
+      EXPECT_GT(k - (blocks - 1) * lin.kc, lin.kc - 4 * blocks) << "uneven K blocks: " << what;
+      EXPECT_LE(lin.mc * lin.kc * static_cast<int64_t>(sizeof(float)), static_cast<int64_t>(cpu.l2_bytes / 2)) << what;
+      EXPECT_EQ(sgemm_plan_linear(isa, &cpu, 197, 768, k, 1).kc, lin.kc) << "K blocks must not depend on threads";
+    }
+  }
+  // The ViT's layers on a 1 MB L2 with the 8x48 kernel: K = 768 in one
+  // block, fc2's 3072 in three of 1024.
+  if (sgemm_ukernel(IsaLevel::kAvx512).nr == 48) {
+    EXPECT_EQ(sgemm_plan_linear(IsaLevel::kAvx512, &cpu, 197, 3072, 768, 2).kc, 768);
+    EXPECT_EQ(sgemm_plan_linear(IsaLevel::kAvx512, &cpu, 197, 768, 3072, 2).kc, 1024);
   }
 }
 

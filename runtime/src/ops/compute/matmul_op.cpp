@@ -355,7 +355,7 @@ Expected<std::unique_ptr<Kernel>> matmul_create(const NodeView& v, const KernelC
   if (config.isa != IsaLevel::kScalar && b->shape.rank == 2 && constant_data(b) && plan.p.n > 1) {
     // B is shared by every batch item, so A's batch dims fold into M.
     const int64_t m = plan.p.batch * plan.p.m, n = plan.p.n, k = plan.p.k;
-    const SgemmPlan gp = sgemm_plan(config.isa, config.cpu, m, n, k, config.num_threads);
+    const SgemmPlan gp = sgemm_plan_linear(config.isa, config.cpu, m, n, k, config.num_threads);
     AlignedFloats packed(gp.packed_b_floats());
     sgemm_pack_b(gp, b->as<float>(), n, false, 1.f, packed.data());
     auto kernel = std::make_unique<PackedBGemmKernel>("matmul_f32", gp, std::move(packed), false, k);
@@ -405,7 +405,7 @@ Expected<std::unique_ptr<Kernel>> gemm_create(const NodeView& v, const KernelCon
   const bool c_full = c != nullptr && p.beta == 1.f && p.c_stride_m == p.n && p.c_stride_n == 1;
   const bool c_ok = c == nullptr || p.beta == 0.f || c_bias || c_full;
   if (config.isa != IsaLevel::kScalar && constant_data(b) && c_ok && p.n > 1) {
-    const SgemmPlan gp = sgemm_plan(config.isa, config.cpu, p.m, p.n, p.k, config.num_threads);
+    const SgemmPlan gp = sgemm_plan_linear(config.isa, config.cpu, p.m, p.n, p.k, config.num_threads);
     AlignedFloats packed(gp.packed_b_floats());
     // B is [K, N], or [N, K] with transB; alpha folds into the packed copy.
     sgemm_pack_b(gp, b->as<float>(), b->shape[1], p.trans_b, p.alpha, packed.data());
