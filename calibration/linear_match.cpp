@@ -24,6 +24,8 @@ bool per_feature(const TensorInfo* t, int64_t features, int max_rank) {
 
 std::string linear_fp32_reason(const Graph& g, const Node& n) {
   if (n.op != OpType::kMatMul && n.op != OpType::kGemm) return "not a MatMul or Gemm";
+  if (n.outputs.size() != 1)
+    return "split outputs (a .synet from `synet convert`; calibrate the .onnx file to quantize it)";
   const TensorInfo* x = tensor(g, input_at(n, 0));
   const TensorInfo* w = tensor(g, input_at(n, 1));
   if (x == nullptr || x->dtype != DType::kFloat32) return "input is not float32";

@@ -172,7 +172,8 @@ int cmd_calibrate(int argc, char** argv) {
   const std::set<std::string> keep(args.all("--keep-fp32").begin(), args.all("--keep-fp32").end());
   const bool int8_attention = args.has("--int8-attention");
 
-  auto model = load_model_any(args.positional[0], args.all("--input"));
+  // Linear layers stay single-output, as QLinear is.
+  auto model = load_model_any(args.positional[0], args.all("--input"), /*split_linear_outputs=*/false);
   if (!model.ok()) return fail("model", model.status());
   const Graph& fp32 = (*model)->graph();
   if (fp32.inputs.size() != 1 || fp32.outputs.empty())

@@ -11,9 +11,11 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 }  // namespace
 
 Expected<std::shared_ptr<const Model>> load_model_any(const std::string& path,
-                                                      const std::vector<std::string>& input_shapes) {
+                                                      const std::vector<std::string>& input_shapes,
+                                                      bool split_linear_outputs) {
   if (ends_with(path, ".onnx")) {
     SYNET_ASSIGN_OR_RETURN(ImportOptions options, parse_input_shape_args(input_shapes));
+    options.split_linear_outputs = split_linear_outputs;
     SYNET_ASSIGN_OR_RETURN(Graph graph, import_onnx_file(path, options));
     return Model::from_graph(std::move(graph));
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <utility>
 
 #include "common/tile_split.h"
 #include "thread_pool.h"
@@ -135,8 +136,24 @@ inline void prefetch_tile(const float* t, int64_t ld, int mr, int nr, int64_t ro
     for (int j = 0; j < nr; j += 16) __builtin_prefetch(t + i * ld + j, 0, 2);
 }
 
+// Where C's columns go: one row-major matrix, or column windows of it in
+// buffers of their own (sgemm_run_windows). col0 must start a tile, so that
+// a tile never straddles two windows.
+struct CTarget {
+  float* c;
+  int64_t ldc;
+  const SgemmColumnWindows* win;
+  // Row 0 of column col0, and the row stride there.
+  std::pair<float*, int64_t> column(int64_t col0) const {
+    if (win == nullptr) return {c + col0, ldc};
+    int w = 0;
+    while (w + 1 < win->count && col0 >= win->col0[w + 1]) ++w;
+    return {win->data[w] + (col0 - win->col0[w]), win->ld[w]};
+  }
+};
+
 // Panels [p0,p1) x [q0,q1) of C, all of K.
-void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
+void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, const CTarget& target,
                    const SgemmEpilogue& ep, float* slot, int64_t p0, int64_t p1, int64_t q0, int64_t q1) {
   const int mr = plan.uk.mr, nr = plan.uk.nr;
   const int64_t m = plan.m, n = plan.n, k = plan.k;
@@ -161,6 +178,7 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
         a_base = buf_a;
       }
       for (int64_t q = q0; q < q1; ++q) {
+        const auto [c, ldc] = target.column(q * nr);
         const float* b_panel;
         if (b.packed) {
           b_panel = b.data + q * k * nr + k0 * nr;
@@ -208,7 +226,7 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
             }
             for (int64_t l = burst; l < l1; ++l) __builtin_prefetch(next_b + l * 64, 0, 2);
           }
-          if (p + 1 < pm1) prefetch_tile(c + (p + 1) * mr * ldc + q * nr, ldc, mr, nr, m - (p + 1) * mr);
+          if (p + 1 < pm1) prefetch_tile(c + (p + 1) * mr * ldc, ldc, mr, nr, m - (p + 1) * mr);
           if (last && ep.residual != nullptr && p + 1 < pm1)
             prefetch_tile(ep.residual + (p + 1) * mr * ep.ld_residual + q * nr, ep.ld_residual, mr, nr,
                           m - (p + 1) * mr);
@@ -225,7 +243,7 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
             tep.clip_max = ep.clip_max;
             tep_ptr = &tep;
           }
-          plan.uk.fn(kc, a_cur, b_panel, c + p * mr * ldc + q * nr, ldc, m_valid, n_valid, !first, tep_ptr, a_next);
+          plan.uk.fn(kc, a_cur, b_panel, c + p * mr * ldc, ldc, m_valid, n_valid, !first, tep_ptr, a_next);
         }
       }
     }
@@ -368,22 +386,26 @@ size_t sgemm_slot_bytes(const SgemmPlan& plan) { return slot_floats(plan) * size
 void sgemm_run_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
                      const SgemmEpilogue& ep, void* slot, int64_t p0, int64_t p1, int64_t q0, int64_t q1) {
   if (plan.m <= 0 || plan.n <= 0 || plan.k <= 0 || p0 >= p1 || q0 >= q1) return;
-  compute_range(plan, a, b, c, ldc, ep, static_cast<float*>(slot), p0, p1, q0, q1);
+  compute_range(plan, a, b, CTarget{c, ldc, nullptr}, ep, static_cast<float*>(slot), p0, p1, q0, q1);
 }
 
-void sgemm_run(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
-               const SgemmEpilogue& ep, void* scratch, ThreadPool* pool) {
+namespace {
+
+void run_all(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, const CTarget& target,
+             const SgemmEpilogue& ep, void* scratch, ThreadPool* pool) {
   if (plan.m <= 0 || plan.n <= 0) return;
   if (plan.k <= 0) {
     // Empty reduction: C is the epilogue of zero.
-    for (int64_t i = 0; i < plan.m; ++i)
-      for (int64_t j = 0; j < plan.n; ++j) {
+    for (int64_t j = 0; j < plan.n; ++j) {
+      const auto [c, ldc] = target.column(j);
+      for (int64_t i = 0; i < plan.m; ++i) {
         float v = 0.f;
         if (ep.row_bias) v += ep.row_bias[i];
         if (ep.col_bias) v += ep.col_bias[j];
         if (ep.residual) v += ep.residual[i * ep.ld_residual + j];
-        c[i * ldc + j] = sgemm_activate(ep.act, ep.clip_min, ep.clip_max, v);
+        c[i * ldc] = sgemm_activate(ep.act, ep.clip_min, ep.clip_max, v);
       }
+    }
     return;
   }
   const int64_t m_panels = ceil_div(plan.m, plan.uk.mr), n_panels = ceil_div(plan.n, plan.uk.nr);
@@ -402,13 +424,35 @@ void sgemm_run(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand&
       float* s = base != nullptr ? base + static_cast<size_t>(t) * slot : nullptr;
       if (split_n) {
         for_each_share_rect(m_panels, n_panels, t, t_count, [&](int64_t p0, int64_t p1, int64_t q0, int64_t q1) {
-          compute_range(plan, a, b, c, ldc, ep, s, p0, p1, q0, q1);
+          compute_range(plan, a, b, target, ep, s, p0, p1, q0, q1);
         });
       } else {
-        compute_range(plan, a, b, c, ldc, ep, s, m_panels * t / t_count, m_panels * (t + 1) / t_count, 0, n_panels);
+        compute_range(plan, a, b, target, ep, s, m_panels * t / t_count, m_panels * (t + 1) / t_count, 0,
+                      n_panels);
       }
     }
   });
+}
+
+}  // namespace
+
+void sgemm_run(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
+               const SgemmEpilogue& ep, void* scratch, ThreadPool* pool) {
+  run_all(plan, a, b, CTarget{c, ldc, nullptr}, ep, scratch, pool);
+}
+
+bool sgemm_windows_fit(const SgemmPlan& plan, const SgemmColumnWindows& w) {
+  if (w.count < 1 || w.count > SgemmColumnWindows::kMax || w.col0[0] != 0 || w.col0[w.count] != plan.n) return false;
+  for (int i = 0; i < w.count; ++i) {
+    if (w.col0[i + 1] <= w.col0[i] || w.ld[i] < w.col0[i + 1] - w.col0[i]) return false;
+    if (i > 0 && w.col0[i] % plan.uk.nr != 0) return false;
+  }
+  return true;
+}
+
+void sgemm_run_windows(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b,
+                       const SgemmColumnWindows& c, const SgemmEpilogue& ep, void* scratch, ThreadPool* pool) {
+  run_all(plan, a, b, CTarget{nullptr, 0, &c}, ep, scratch, pool);
 }
 
 }  // namespace synet

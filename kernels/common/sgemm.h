@@ -101,6 +101,24 @@ struct SgemmOperand {
 void sgemm_run(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b, float* c, int64_t ldc,
                const SgemmEpilogue& ep, void* scratch, ThreadPool* pool);
 
+// C as column windows of the product, each in a buffer of its own: window w
+// holds columns [col0[w], col0[w + 1]) with row stride ld[w] (MatMul's split
+// outputs, the Q, K and V of one projection). The micro-kernel stores whole
+// tiles, so every window but the last must be a whole number of NR-column
+// panels: sgemm_windows_fit says whether that holds for this plan (and the
+// rest of the layout is sane; `data` is not looked at); sgemm_run_windows
+// requires it.
+struct SgemmColumnWindows {
+  static constexpr int kMax = 8;
+  int count = 0;
+  int64_t col0[kMax + 1] = {};  // col0[count] = N
+  float* data[kMax] = {};
+  int64_t ld[kMax] = {};
+};
+bool sgemm_windows_fit(const SgemmPlan& plan, const SgemmColumnWindows& w);
+void sgemm_run_windows(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b,
+                       const SgemmColumnWindows& c, const SgemmEpilogue& ep, void* scratch, ThreadPool* pool);
+
 // One thread's share: M panels [p0, p1) x N panels [q0, q1) (panels of MR
 // rows / NR columns), all of K, on the calling thread. `slot` holds
 // slot_bytes() (64-byte aligned); for callers that run their own

@@ -24,6 +24,10 @@ struct ImportOptions {
   bool fold_batchnorm = true;
   // Conv+Add+activation, LayerNorm and GELU pattern fusion.
   bool fuse = true;
+  // With fuse: a linear layer cut by Slices writes the pieces as split
+  // outputs (split_linear_outputs). `synet calibrate` turns it off: the
+  // INT8 linear layer (QLinear) has a single output.
+  bool split_linear_outputs = true;
 };
 
 Expected<Graph> import_onnx_file(const std::string& path, const ImportOptions& options);

@@ -197,6 +197,36 @@ TEST(GraphQuantizerLinear, ReasonsForWhatStaysFp32) {
   }
 }
 
+// A MatMul with split outputs (what `synet convert` makes of a QKV
+// projection cut by Slices) has no single-output QLinear: it stays FP32,
+// with a reason that says how to quantize it, needs no range, and the
+// graph still runs, giving the FP32 windows.
+TEST(GraphQuantizerLinear, SplitOutputsStayFp32) {
+  std::mt19937 rng(8);
+  Graph g;
+  const int32_t x = g.add_tensor("x", DType::kFloat32, Shape{10, 16}, TensorKind::kInput);
+  const auto w = random_vec(16 * 12, rng, -0.5f, 0.5f);
+  const int32_t tw = g.add_constant("w", DType::kFloat32, Shape{16, 12}, w.data());
+  const int32_t q = g.add_tensor("q", DType::kFloat32, Shape{10, 4}, TensorKind::kIntermediate);
+  const int32_t kv = g.add_tensor("kv", DType::kFloat32, Shape{10, 8}, TensorKind::kIntermediate);
+  Node mm = make_node("qkv", OpType::kMatMul, {x, tw}, {q, kv});
+  mm.set_attr_ints("split", {4, 8});
+  g.nodes.push_back(std::move(mm));
+  g.inputs = {x};
+  g.outputs = {q, kv};
+  EXPECT_TRUE(quantizable_nodes(g).empty());
+  EXPECT_TRUE(tensors_needing_ranges(g).empty());
+  QuantizeSummary sum;
+  auto qg = quantize_graph(g, {}, {}, &sum);
+  ASSERT_TRUE(qg.ok()) << qg.status().to_string();
+  EXPECT_EQ(sum.quantized_linear, 0);
+  ASSERT_EQ(sum.fp32_linear.size(), 1u);
+  EXPECT_NE(sum.fp32_linear[0].find("qkv: split outputs"), std::string::npos) << sum.fp32_linear[0];
+  EXPECT_NE(sum.fp32_linear[0].find("calibrate the .onnx file"), std::string::npos) << sum.fp32_linear[0];
+  const auto xv = random_vec(10 * 16, rng, -1.f, 1.f);
+  EXPECT_EQ(test::run_graph(*qg, {{"x", xv}}, {"q", "kv"}), test::run_graph(g, {{"x", xv}}, {"q", "kv"}));
+}
+
 TEST(GraphQuantizerLinear, BiasAddStaysWhenSomethingElseReadsTheProduct) {
   std::mt19937 rng(7);
   Net n = two_layers(rng);

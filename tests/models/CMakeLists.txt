@@ -63,3 +63,19 @@ gtest_discover_tests(synet_model_tests TEST_FILTER "Acceptance/*" DISCOVERY_TIME
 # npy_test.cpp lives in the unit-test binary (tests/runtime/) but needs the npy
 # library; tests/CMakeLists.txt does not link it, so it is added here.
 # TODO(lead): move into tests/CMakeLists.txt's target_link_libraries.
+
+# `synet calibrate` imports linear layers single-output, as QLinear is:
+# vit_b16's QKV projections, which `synet convert` writes as split outputs
+# (pass_split_linear_outputs), must all become QLinear (49 of 49).
+if(TARGET synet)
+  set(_cal_dir ${CMAKE_CURRENT_BINARY_DIR}/calibrate_vit)
+  add_test(NAME model_calibrate_vit_b16_all_linear COMMAND sh -c
+    "test -f ${SYNET_ACCEPTANCE_DIR}/vit_b16_opset17.onnx || exit 77; \
+     mkdir -p ${_cal_dir}/frames && \
+     cp ${CMAKE_SOURCE_DIR}/models/bundled/calib/vtest_0060.jpg ${CMAKE_SOURCE_DIR}/models/bundled/calib/vtest_0140.jpg \
+        ${_cal_dir}/frames/ && \
+     $<TARGET_FILE:synet> calibrate ${SYNET_ACCEPTANCE_DIR}/vit_b16_opset17.onnx --images ${_cal_dir}/frames \
+        -o ${_cal_dir}/vit_int8.synet > ${_cal_dir}/cal.txt && cat ${_cal_dir}/cal.txt && \
+     grep -q 'and 49 of 49 linear layers' ${_cal_dir}/cal.txt")
+  set_tests_properties(model_calibrate_vit_b16_all_linear PROPERTIES LABELS model SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()

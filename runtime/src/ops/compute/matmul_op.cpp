@@ -2,7 +2,13 @@
 // MatMul takes an optional third input, a constant bias of N floats added to
 // every output row (the importer's fuse_matmul_bias folds MatMul + Add into
 // it); it is added after the product, as the separate Add did.
+// With attribute `split` (ints, one width per output, summing to N; B a
+// constant matrix) MatMul writes column windows of its product to separate
+// outputs: the importer's split_linear_outputs folds the Slices that cut a
+// ViT's QKV projection into Q, K and V this way, so the GEMM stores each
+// tile once, where it belongs.
 #include <algorithm>
+#include <cstddef>
 #include <string>
 #include <utility>
 #include <vector>
@@ -22,15 +28,67 @@ namespace {
 bool constant_data(const TensorInfo* t) { return t != nullptr && t->is_constant() && t->data != nullptr; }
 
 struct MatMulPlan {
-  Shape out;
+  Shape out;  // the whole product; with split, output i has split[i] columns
   MatMulParams p;
   std::vector<int64_t> a_offsets, b_offsets;
   const float* bias = nullptr;  // [N] or nullptr
+  std::vector<int64_t> split;   // column widths of the outputs, or empty
 };
 
+// `split`: at most SgemmColumnWindows::kMax widths > 0 summing to N, one
+// per output, and B a constant matrix (a linear layer's weights).
+Status check_split(const NodeView& v, MatMulPlan& plan) {
+  plan.split = v.node.attr_ints("split");
+  const size_t outs = v.outputs.size();
+  if (plan.split.empty()) {
+    if (outs != 1) return InvalidModel(cat(v.where(), "MatMul has ", outs, " outputs; more than one needs 'split'"));
+    return {};
+  }
+  if (plan.split.size() != outs || outs < 2 || outs > static_cast<size_t>(SgemmColumnWindows::kMax))
+    return InvalidModel(cat(v.where(), "'split' has ", plan.split.size(), " widths for ", outs,
+                            " outputs; it needs one per output, 2 to ", SgemmColumnWindows::kMax));
+  int64_t sum = 0;
+  for (int64_t w : plan.split) {
+    if (w < 1 || w > plan.p.n) return InvalidModel(cat(v.where(), "'split' width ", w, " is not in 1..N = ", plan.p.n));
+    sum += w;
+  }
+  if (sum != plan.p.n) return InvalidModel(cat(v.where(), "'split' widths sum to ", sum, ", not N = ", plan.p.n));
+  const TensorInfo* b = v.input(1);
+  if (b->shape.rank != 2 || !constant_data(b) || v.input(0)->shape.rank < 2)
+    return InvalidModel(cat(v.where(), "'split' needs a constant 2-D B and an A of rank >= 2, got A ",
+                            v.input(0)->shape.to_string(), " and B ", b->shape.to_string(),
+                            constant_data(b) ? "" : " (not a constant)"));
+  return {};
+}
+
+// Output i's shape: the product's, with split[i] columns.
+Shape output_shape(const MatMulPlan& plan, size_t i) {
+  Shape s = plan.out;
+  if (!plan.split.empty()) s[s.rank - 1] = plan.split[i];
+  return s;
+}
+
+// Copies column windows of a [rows, N] product into the outputs.
+void copy_windows(const MatMulPlan& plan, const float* full, const KernelArgs& a) {
+  const int64_t rows = plan.p.batch * plan.p.m, n = plan.p.n;
+  int64_t col0 = 0;
+  for (size_t i = 0; i < plan.split.size(); ++i) {
+    const int64_t w = plan.split[i];
+    float* y = a.outputs[i].as<float>();
+    parallel_for(a.pool, rows, [&](int64_t r0, int64_t r1) {
+      for (int64_t r = r0; r < r1; ++r) std::copy_n(full + r * n + col0, w, y + r * w);
+    });
+    col0 += w;
+  }
+}
+
+size_t product_bytes(const MatMulPlan& plan) {
+  return (static_cast<size_t>(plan.p.batch * plan.p.m * plan.p.n) * sizeof(float) + 63) / 64 * 64;
+}
+
 Expected<MatMulPlan> plan_matmul(const NodeView& v) {
-  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 3, 1, 1));
-  SYNET_RETURN_IF_ERROR(check_attrs(v, {}));
+  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 3, 1, SgemmColumnWindows::kMax));
+  SYNET_RETURN_IF_ERROR(check_attrs(v, {{"split", AttrType::kInts}}));
   SYNET_RETURN_IF_ERROR(require_float(v, 0, "A"));
   SYNET_RETURN_IF_ERROR(require_float(v, 1, "B"));
   const Shape& as = v.input(0)->shape;
@@ -70,6 +128,7 @@ Expected<MatMulPlan> plan_matmul(const NodeView& v) {
   plan.p.n = n;
   plan.p.k = k;
   plan.p.batch = batch.numel();
+  SYNET_RETURN_IF_ERROR(check_split(v, plan));
   if (const TensorInfo* bias = v.input(2)) {
     if (bias->dtype != DType::kFloat32 || !constant_data(bias) || bias->shape.rank != 1 || bias->shape[0] != n ||
         bs.rank == 1)
@@ -117,14 +176,17 @@ class MatMulKernel final : public Kernel {
     plan_.p.b_offsets = plan_.b_offsets.empty() ? nullptr : plan_.b_offsets.data();
   }
   const char* name() const override { return "matmul_f32_ref"; }
+  // With split, the whole product first, then its windows.
+  size_t scratch_bytes() const override { return plan_.split.empty() ? 0 : product_bytes(plan_); }
   Status run(const KernelArgs& a) override {
-    float* y = a.outputs[0].as<float>();
+    float* y = plan_.split.empty() ? a.outputs[0].as<float>() : static_cast<float*>(a.scratch);
     matmul_f32_ref(plan_.p, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), y, a.pool);
     if (plan_.bias != nullptr) {
       const int64_t rows = plan_.p.batch * plan_.p.m, n = plan_.p.n;
       for (int64_t r = 0; r < rows; ++r)
         for (int64_t j = 0; j < n; ++j) y[r * n + j] += plan_.bias[j];
     }
+    if (!plan_.split.empty()) copy_windows(plan_, y, a);
     return {};
   }
 
@@ -208,8 +270,22 @@ class PackedBGemmKernel final : public Kernel {
   // Epilogue pieces known at create(): Gemm's C folded into a column bias.
   std::vector<float> col_bias;
   bool c_is_residual = false;  // Gemm: input 2 is a full [M, N] C added as is
+  // MatMul's split outputs (set_split): stored as windows straight from the
+  // tiles when every window but the last is whole NR panels, else through
+  // the whole product in scratch.
+  void set_split(const MatMulPlan& plan) {
+    split_ = plan;
+    windows_.count = static_cast<int>(plan.split.size());
+    for (int i = 0; i < windows_.count; ++i) {
+      windows_.col0[i + 1] = windows_.col0[i] + plan.split[static_cast<size_t>(i)];
+      windows_.ld[i] = plan.split[static_cast<size_t>(i)];
+    }
+    direct_ = sgemm_windows_fit(plan_, windows_);
+  }
 
-  size_t scratch_bytes() const override { return plan_.scratch_bytes(); }
+  size_t scratch_bytes() const override {
+    return plan_.scratch_bytes() + (split_.split.empty() || direct_ ? 0 : product_bytes(split_));
+  }
   const char* name() const override { return name_.c_str(); }
   Status run(const KernelArgs& a) override {
     SgemmEpilogue ep;
@@ -220,7 +296,17 @@ class PackedBGemmKernel final : public Kernel {
     }
     SgemmOperand av{a.inputs[0].as<const float>(), lda_, trans_a_, false};
     SgemmOperand bv{b_.data(), 0, false, true};
-    sgemm_run(plan_, av, bv, a.outputs[0].as<float>(), plan_.n, ep, a.scratch, a.pool);
+    if (split_.split.empty()) {
+      sgemm_run(plan_, av, bv, a.outputs[0].as<float>(), plan_.n, ep, a.scratch, a.pool);
+    } else if (direct_) {
+      SgemmColumnWindows w = windows_;
+      for (int i = 0; i < w.count; ++i) w.data[i] = a.outputs[static_cast<size_t>(i)].as<float>();
+      sgemm_run_windows(plan_, av, bv, w, ep, a.scratch, a.pool);
+    } else {
+      auto* full = reinterpret_cast<float*>(static_cast<std::byte*>(a.scratch) + plan_.scratch_bytes());
+      sgemm_run(plan_, av, bv, full, plan_.n, ep, a.scratch, a.pool);
+      copy_windows(split_, full, a);
+    }
     return {};
   }
 
@@ -230,6 +316,9 @@ class PackedBGemmKernel final : public Kernel {
   bool trans_a_;
   int64_t lda_;
   std::string name_;
+  MatMulPlan split_;
+  SgemmColumnWindows windows_;
+  bool direct_ = false;
 };
 
 // Y[b] = A · B[b] with A a constant 2-D matrix shared by every batch item:
@@ -345,7 +434,7 @@ class FoldedConstantAMatMulKernel final : public Kernel {
 
 Status matmul_infer(const NodeView& v) {
   SYNET_ASSIGN_OR_RETURN(MatMulPlan plan, plan_matmul(v));
-  set_output(v, 0, DType::kFloat32, plan.out);
+  for (size_t i = 0; i < v.outputs.size(); ++i) set_output(v, i, DType::kFloat32, output_shape(plan, i));
   return {};
 }
 
@@ -360,9 +449,11 @@ Expected<std::unique_ptr<Kernel>> matmul_create(const NodeView& v, const KernelC
     sgemm_pack_b(gp, b->as<float>(), n, false, 1.f, packed.data());
     auto kernel = std::make_unique<PackedBGemmKernel>("matmul_f32", gp, std::move(packed), false, k);
     if (plan.bias != nullptr) kernel->col_bias.assign(plan.bias, plan.bias + n);
+    if (!plan.split.empty()) kernel->set_split(plan);
     return std::unique_ptr<Kernel>(std::move(kernel));
   }
-  if (plan.bias != nullptr) return make_kernel<MatMulKernel>(std::move(plan));  // the paths below have no epilogue
+  // The paths below have no epilogue and no split outputs.
+  if (plan.bias != nullptr || !plan.split.empty()) return make_kernel<MatMulKernel>(std::move(plan));
   const TensorInfo* a = v.input(0);
   if (config.isa != IsaLevel::kScalar && a->shape.rank == 2 && constant_data(a) && plan.p.batch > 1 &&
       plan.p.n < sgemm_ukernel(config.isa).nr) {
@@ -385,6 +476,12 @@ uint64_t matmul_macs(const NodeView& v) {
   const TensorInfo* a = v.input(0);
   if (a == nullptr || a->shape.rank < 1) return 0;
   const int64_t k = a->shape[a->shape.rank - 1];
+  if (v.outputs.size() > 1) {  // split outputs: the whole product's elements
+    uint64_t sum = 0;
+    for (size_t i = 0; i < v.outputs.size(); ++i)
+      if (v.outputs[i] != nullptr) sum += static_cast<uint64_t>(std::max<int64_t>(v.outputs[i]->shape.numel(), 0));
+    return mul_macs({static_cast<int64_t>(sum), k});
+  }
   return mul_macs({static_cast<int64_t>(output_numel_macs(v)), k});
 }
 
