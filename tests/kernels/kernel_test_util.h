@@ -80,6 +80,10 @@ struct OpHarness {
   std::vector<std::unique_ptr<TensorInfo>> ins;
   std::vector<std::vector<float>> data;
   std::unique_ptr<TensorInfo> out = std::make_unique<TensorInfo>();
+  // Outputs after the first (an op with several: MatMul's split), filled
+  // by run_all().
+  size_t num_outputs = 1;
+  std::vector<std::unique_ptr<TensorInfo>> more_outs;
 
   void add(const Shape& s, std::vector<float> v, bool constant) {
     auto t = std::make_unique<TensorInfo>();
@@ -101,34 +105,58 @@ struct OpHarness {
   }
   // infer + create(config) + run; returns the output and the kernel's name.
   std::vector<float> run(IsaLevel isa, int threads, std::string* kernel_name) {
+    auto ys = run_all(isa, threads, kernel_name);
+    return ys.empty() ? std::vector<float>{} : std::move(ys[0]);
+  }
+  // The same for every output (num_outputs of them); empty after a failure,
+  // which `ok` (when given) reports instead of an expectation failing.
+  std::vector<std::vector<float>> run_all(IsaLevel isa, int threads, std::string* kernel_name, bool* ok = nullptr) {
     std::vector<const TensorInfo*> in_ptrs;
     for (auto& t : ins) in_ptrs.push_back(t.get());
-    TensorInfo* outs[] = {out.get()};
+    more_outs.resize(num_outputs - 1);
+    std::vector<TensorInfo*> outs = {out.get()};
+    for (auto& o : more_outs) {
+      if (!o) o = std::make_unique<TensorInfo>();
+      outs.push_back(o.get());
+    }
     node.inputs.assign(ins.size(), 0);
-    node.outputs.assign(1, 0);
+    node.outputs.assign(outs.size(), 0);
     NodeView v{node, in_ptrs, outs};
     const OpDef* def = find_op_def(node.op);
-    EXPECT_TRUE(def->infer(v).ok());
     KernelConfig cfg;
     cfg.num_threads = threads;
     cfg.isa = isa;
-    auto k = def->create(v, cfg);
-    EXPECT_TRUE(k.ok());
+    const bool inferred = def->infer(v).ok();
+    auto k = inferred ? def->create(v, cfg) : Expected<std::unique_ptr<Kernel>>(Internal("infer failed"));
+    if (ok != nullptr) {
+      *ok = false;
+    } else {
+      EXPECT_TRUE(k.ok());
+    }
     if (!k.ok()) return {};
     *kernel_name = (*k)->name();
     std::vector<TensorRef> in_refs(ins.size());
     for (size_t i = 0; i < ins.size(); ++i) in_refs[i] = {DType::kFloat32, ins[i]->shape, data[i].data()};
-    std::vector<float> y(static_cast<size_t>(out->shape.numel()), std::nanf(""));
-    TensorRef out_ref{DType::kFloat32, out->shape, y.data()};
+    std::vector<std::vector<float>> ys(outs.size());
+    std::vector<TensorRef> out_refs;
+    for (size_t i = 0; i < outs.size(); ++i) {
+      ys[i].assign(static_cast<size_t>(outs[i]->shape.numel()), std::nanf(""));
+      out_refs.push_back({DType::kFloat32, outs[i]->shape, ys[i].data()});
+    }
     Scratch scratch((*k)->scratch_bytes());
     ThreadPool pool(threads);
     KernelArgs args;
     args.inputs = in_refs;
-    args.outputs = std::span<const TensorRef>(&out_ref, 1);
+    args.outputs = out_refs;
     args.scratch = scratch.get();
     args.pool = &pool;
-    EXPECT_TRUE((*k)->run(args).ok());
-    return y;
+    const bool ran = (*k)->run(args).ok();
+    if (ok != nullptr) {
+      *ok = ran;
+    } else {
+      EXPECT_TRUE(ran);
+    }
+    return ys;
   }
 };
 

@@ -32,59 +32,20 @@ std::vector<float> rand_floats(size_t n, std::mt19937& rng) {
   return v;
 }
 
-// MatMul(A [batch, m, k], B [k, n] constant, bias [n]) with `split` (empty:
-// one output), run on `isa` with `threads`.
+// MatMul(A, B [k, n] constant, bias [n]) with `split` (empty: one output),
+// run on `isa` with `threads`.
 SplitRun run_matmul(IsaLevel isa, int threads, const std::vector<float>& a, const Shape& as,
                     const std::vector<float>& b, int64_t k, int64_t n, const std::vector<float>* bias,
                     const std::vector<int64_t>& split) {
-  Node node;
-  node.op = OpType::kMatMul;
-  if (!split.empty()) node.set_attr_ints("split", split);
-  TensorInfo ta, tb, tc;
-  ta.dtype = tb.dtype = tc.dtype = DType::kFloat32;
-  ta.shape = as;
-  ta.kind = TensorKind::kInput;
-  tb.shape = Shape{k, n};
-  tb.kind = TensorKind::kConstant;
-  tb.data = reinterpret_cast<const std::byte*>(b.data());
-  tc.shape = Shape{n};
-  tc.kind = TensorKind::kConstant;
-  if (bias != nullptr) tc.data = reinterpret_cast<const std::byte*>(bias->data());
-  std::vector<const TensorInfo*> ins = {&ta, &tb};
-  if (bias != nullptr) ins.push_back(&tc);
-  const size_t n_out = split.empty() ? 1 : split.size();
-  std::vector<TensorInfo> out_info(n_out);
-  std::vector<TensorInfo*> outs;
-  for (auto& o : out_info) outs.push_back(&o);
-  node.inputs.assign(ins.size(), 0);
-  node.outputs.assign(n_out, 0);
-  NodeView v{node, ins, outs};
-  const OpDef* def = find_op_def(OpType::kMatMul);
+  OpHarness h;
+  h.node.op = OpType::kMatMul;
+  if (!split.empty()) h.node.set_attr_ints("split", split);
+  h.num_outputs = split.empty() ? 1 : split.size();
+  h.add(as, a, false);
+  h.add(Shape{k, n}, b, true);
+  if (bias != nullptr) h.add(Shape{n}, *bias, true);
   SplitRun r;
-  if (!def->infer(v).ok()) return r;
-  KernelConfig cfg;
-  cfg.num_threads = threads;
-  cfg.isa = isa;
-  auto kernel = def->create(v, cfg);
-  if (!kernel.ok()) return r;
-  r.kernel = (*kernel)->name();
-  std::vector<TensorRef> in_refs = {{DType::kFloat32, ta.shape, const_cast<float*>(a.data())},
-                                    {DType::kFloat32, tb.shape, const_cast<float*>(b.data())}};
-  if (bias != nullptr) in_refs.push_back({DType::kFloat32, tc.shape, const_cast<float*>(bias->data())});
-  std::vector<TensorRef> out_refs;
-  r.outs.resize(n_out);
-  for (size_t i = 0; i < n_out; ++i) {
-    r.outs[i].assign(static_cast<size_t>(out_info[i].shape.numel()), std::nanf(""));
-    out_refs.push_back({DType::kFloat32, out_info[i].shape, r.outs[i].data()});
-  }
-  Scratch scratch((*kernel)->scratch_bytes());
-  ThreadPool pool(threads);
-  KernelArgs args;
-  args.inputs = in_refs;
-  args.outputs = out_refs;
-  args.scratch = scratch.get();
-  args.pool = &pool;
-  r.ok = (*kernel)->run(args).ok();
+  r.outs = h.run_all(isa, threads, &r.kernel, &r.ok);
   return r;
 }
 
