@@ -68,22 +68,23 @@ Shape output_shape(const MatMulPlan& plan, size_t i) {
   return s;
 }
 
-// Copies column windows of a [rows, N] product into the outputs.
-void copy_windows(const MatMulPlan& plan, const float* full, const KernelArgs& a) {
-  const int64_t rows = plan.p.batch * plan.p.m, n = plan.p.n;
-  int64_t col0 = 0;
-  for (size_t i = 0; i < plan.split.size(); ++i) {
-    const int64_t w = plan.split[i];
-    float* y = a.outputs[i].as<float>();
-    parallel_for(a.pool, rows, [&](int64_t r0, int64_t r1) {
+// Copies the column windows (widths `split`) of a [rows, N] product into
+// the outputs, all windows of a row block in one pass.
+void copy_windows(const std::vector<int64_t>& split, int64_t rows, int64_t n, const float* full,
+                  const KernelArgs& a) {
+  parallel_for(a.pool, rows, [&](int64_t r0, int64_t r1) {
+    int64_t col0 = 0;
+    for (size_t i = 0; i < split.size(); ++i) {
+      const int64_t w = split[i];
+      float* y = a.outputs[i].as<float>();
       for (int64_t r = r0; r < r1; ++r) std::copy_n(full + r * n + col0, w, y + r * w);
-    });
-    col0 += w;
-  }
+      col0 += w;
+    }
+  });
 }
 
-size_t product_bytes(const MatMulPlan& plan) {
-  return (static_cast<size_t>(plan.p.batch * plan.p.m * plan.p.n) * sizeof(float) + 63) / 64 * 64;
+size_t product_bytes(int64_t rows, int64_t n) {
+  return (static_cast<size_t>(rows * n) * sizeof(float) + 63) / 64 * 64;
 }
 
 Expected<MatMulPlan> plan_matmul(const NodeView& v) {
@@ -177,7 +178,9 @@ class MatMulKernel final : public Kernel {
   }
   const char* name() const override { return "matmul_f32_ref"; }
   // With split, the whole product first, then its windows.
-  size_t scratch_bytes() const override { return plan_.split.empty() ? 0 : product_bytes(plan_); }
+  size_t scratch_bytes() const override {
+    return plan_.split.empty() ? 0 : product_bytes(plan_.p.batch * plan_.p.m, plan_.p.n);
+  }
   Status run(const KernelArgs& a) override {
     float* y = plan_.split.empty() ? a.outputs[0].as<float>() : static_cast<float*>(a.scratch);
     matmul_f32_ref(plan_.p, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), y, a.pool);
@@ -186,7 +189,7 @@ class MatMulKernel final : public Kernel {
       for (int64_t r = 0; r < rows; ++r)
         for (int64_t j = 0; j < n; ++j) y[r * n + j] += plan_.bias[j];
     }
-    if (!plan_.split.empty()) copy_windows(plan_, y, a);
+    if (!plan_.split.empty()) copy_windows(plan_.split, plan_.p.batch * plan_.p.m, plan_.p.n, y, a);
     return {};
   }
 
@@ -274,7 +277,7 @@ class PackedBGemmKernel final : public Kernel {
   // tiles when every window but the last is whole NR panels, else through
   // the whole product in scratch.
   void set_split(const MatMulPlan& plan) {
-    split_ = plan;
+    split_ = plan.split;
     windows_.count = static_cast<int>(plan.split.size());
     for (int i = 0; i < windows_.count; ++i) {
       windows_.col0[i + 1] = windows_.col0[i] + plan.split[static_cast<size_t>(i)];
@@ -284,7 +287,7 @@ class PackedBGemmKernel final : public Kernel {
   }
 
   size_t scratch_bytes() const override {
-    return plan_.scratch_bytes() + (split_.split.empty() || direct_ ? 0 : product_bytes(split_));
+    return plan_.scratch_bytes() + (split_.empty() || direct_ ? 0 : product_bytes(plan_.m, plan_.n));
   }
   const char* name() const override { return name_.c_str(); }
   Status run(const KernelArgs& a) override {
@@ -296,7 +299,7 @@ class PackedBGemmKernel final : public Kernel {
     }
     SgemmOperand av{a.inputs[0].as<const float>(), lda_, trans_a_, false};
     SgemmOperand bv{b_.data(), 0, false, true};
-    if (split_.split.empty()) {
+    if (split_.empty()) {
       sgemm_run(plan_, av, bv, a.outputs[0].as<float>(), plan_.n, ep, a.scratch, a.pool);
     } else if (direct_) {
       SgemmColumnWindows w = windows_;
@@ -305,7 +308,7 @@ class PackedBGemmKernel final : public Kernel {
     } else {
       auto* full = reinterpret_cast<float*>(static_cast<std::byte*>(a.scratch) + plan_.scratch_bytes());
       sgemm_run(plan_, av, bv, full, plan_.n, ep, a.scratch, a.pool);
-      copy_windows(split_, full, a);
+      copy_windows(split_, plan_.m, plan_.n, full, a);
     }
     return {};
   }
@@ -316,7 +319,7 @@ class PackedBGemmKernel final : public Kernel {
   bool trans_a_;
   int64_t lda_;
   std::string name_;
-  MatMulPlan split_;
+  std::vector<int64_t> split_;  // MatMul's output widths, or empty
   SgemmColumnWindows windows_;
   bool direct_ = false;
 };
