@@ -14,17 +14,17 @@ namespace synet::cli {
 namespace {
 
 std::atomic<double> g_sink{0};  // keeps the loop's result alive
-bench::PeakLoopFn loop_fn() { return bench::fma_loop().fn; }
 
 }  // namespace
 
 FloorLoop::FloorLoop(int threads)
-    : isa_(bench::fma_loop().isa), threads_(std::max(1, threads)), pool_(std::make_unique<ThreadPool>(threads_)) {}
+    : isa_(bench::fma_loop().isa), fn_(bench::fma_loop().fn), threads_(std::max(1, threads)),
+      pool_(std::make_unique<ThreadPool>(threads_)) {}
 
 FloorLoop::~FloorLoop() = default;
 
 double FloorLoop::run_ms() {
-  const bench::PeakLoopFn fn = loop_fn();
+  const bench::PeakLoopFn fn = fn_;
   const long long iters = iters_;
   const auto t0 = std::chrono::steady_clock::now();
   pool_->parallel_for(threads_, [&](int64_t begin, int64_t end) {

@@ -7,6 +7,7 @@
 // p99 / p50 cannot be expected to beat it on that machine.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -39,6 +40,7 @@ class FloorLoop {
 
  private:
   const char* isa_;
+  double (*fn_)(int64_t iters);  // bench::PeakLoopFn
   int threads_;
   long long iters_ = 1;
   std::unique_ptr<ThreadPool> pool_;
