@@ -2,7 +2,8 @@
 // F(4x4,3x3) incl. dilation, depthwise) against the scalar reference conv,
 // for every SIMD kernel set this CPU runs: random geometries with odd sizes,
 // asymmetric padding, strides, dilations, groups, every fused epilogue, two
-// images; 1 vs 2 threads bit-identical; and which algorithm each geometry gets.
+// images; 1 vs 2 threads bit-identical (Winograd by tiles also 3 and 5); and which algorithm each
+// geometry gets.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -98,6 +99,16 @@ class ConvFastTest : public ::testing::TestWithParam<IsaLevel> {
 
   void SetUp() override {
     if (!cpu_runs(GetParam())) GTEST_SKIP() << "this CPU lacks " << isa_label(GetParam());
+  }
+
+  // The kernel GetParam() runs g with (the weights do not matter).
+  std::string kernel_name(const Geo& g) {
+    std::mt19937 rng(1);
+    OpHarness h;
+    build(h, g, rng);
+    std::string name;
+    h.run(GetParam(), 1, &name);
+    return name;
   }
 };
 
@@ -233,9 +244,41 @@ TEST_P(ConvFastTest, WinogradOddSizesDilationsEpilogues) {
 }
 
 TEST_P(ConvFastTest, WinogradDeepReduction) {
-  // 1152 input channels x 9 taps: the regime of the PSP bottleneck.
+  // 1152 input channels x 9 taps: the regime of the PSP bottleneck. Its
+  // transformed weights (5.3 MB) outgrow L2, so threads split it by stage.
   std::mt19937 rng(24);
-  check({1, 1152, 24, 28, 32, 3, 1, 1, 1, 1, 1, 1, 1, "relu", true, false}, "winograd_f43__", rng);
+  const Geo g{1, 1152, 24, 28, 32, 3, 1, 1, 1, 1, 1, 1, 1, "relu", true, false};
+  check(g, "winograd_f43__", rng);
+  EXPECT_EQ(kernel_name(g).find("/by-tiles"), std::string::npos) << kernel_name(g);
+}
+
+// Few channels and many tiles (ResNet's 64-channel 3x3 at 56x56): each
+// thread takes a band of tile panels and runs all three steps on it. The
+// bands' edges fall mid-image, blocks end short of a thread's share, and
+// thread counts that divide the panels unevenly must still give the same
+// bits. 48 channels keep U (332 KB) under any L2 we fall back to.
+TEST_P(ConvFastTest, WinogradByTilesBandsAndEpilogues) {
+  std::mt19937 rng(25);
+  const Geo cases[] = {
+      {1, 48, 56, 56, 48, 3, 1, 1, 1, 1, 1, 1, 1, "relu", true, true},
+      {2, 24, 45, 51, 40, 3, 1, 2, 2, 2, 2, 2, 1, "clip", true, false},  // dilated: tiles of four phases
+      {1, 17, 61, 38, 19, 3, 1, 1, 0, 1, 2, 0, 1, "hardswish", false, true},
+  };
+  for (const Geo& g : cases) {
+    check(g, "winograd_f43__", rng);
+    ASSERT_NE(kernel_name(g).find("/by-tiles"), std::string::npos) << describe(g) << ": " << kernel_name(g);
+    std::mt19937 same(26);
+    OpHarness h;
+    build(h, g, same);
+    std::string name;
+    const auto two = h.run(GetParam(), 2, &name);
+    for (int threads : {3, 5}) {
+      const auto more = h.run(GetParam(), threads, &name);
+      ASSERT_EQ(more.size(), two.size());
+      EXPECT_EQ(0, std::memcmp(more.data(), two.data(), two.size() * sizeof(float)))
+          << threads << " threads changed bits: " << describe(g);
+    }
+  }
 }
 
 TEST_P(ConvFastTest, Depthwise) {

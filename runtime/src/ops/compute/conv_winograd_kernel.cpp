@@ -3,11 +3,25 @@
 //
 // Tiles are processed in blocks of nb (a multiple of the GEMM's NR), so the
 // per-run scratch (V: 36 x in_c x nb, M: 36 x out_c x nb) has a fixed bound
-// however large the image. Each block is three parallel steps: input
-// transform split by input channel, the 36 GEMMs split by frequency (one
-// parallel_for for all of them, not 36), output transform split by output
-// channel. Every element is computed by one thread in a fixed order, so the
-// result does not depend on the thread count.
+// however large the image. Two schedules, chosen per layer at load:
+//
+//  - by stage (deep layers): each block is three parallel steps: input
+//    transform split by input channel, the 36 GEMMs split by frequency (one
+//    parallel_for for all of them, not 36), output transform split by output
+//    channel. Each thread reads only its share of the transformed weights U,
+//    which for a 512-channel layer are 38 MB; but V and M cross between the
+//    cores twice per block.
+//  - by tiles (U fits in L2, enough tiles): each thread takes a contiguous
+//    range of tile panels, a band of the image, and runs all three steps on
+//    its own blocks in its own scratch, sized to stay in its L2. One
+//    parallel region per image and no barrier; every thread rereads U, which
+//    is cheap only because it is small. ResNet's 64-channel 3x3 at 56x56
+//    (U 590 KB, 4.4 MB of V and M by stage) scaled 1.2-1.4x from one thread
+//    to two by stage.
+//
+// Every element is computed by one thread in a fixed order with the same
+// GEMM plan, and the schedule does not depend on the thread count, so
+// neither does the result.
 #include <algorithm>
 #include <string>
 #include <utility>
@@ -30,12 +44,19 @@ constexpr size_t kBlockScratchBudget = size_t{64} << 20;
 
 int64_t round_up(int64_t a, int64_t b) { return (a + b - 1) / b * b; }
 
+// How a layer's tiles are shared out (see the top of this file).
+struct WinoSchedule {
+  bool by_tiles = false;
+  int64_t nb = 0;       // tiles per block, a multiple of NR
+  int64_t threads = 1;  // by tiles: scratch slots (one block each)
+};
+
 class ConvWinogradKernel final : public Kernel {
  public:
   ConvWinogradKernel(const ConvParams& p, const SgemmPlan& plan, AlignedFloats u, std::vector<WinoTile> tiles,
-                     int64_t nb, const WinoTransforms& tr)
-      : p_(p), plan_(plan), u_(std::move(u)), tiles_(std::move(tiles)), nb_(nb), tr_(tr),
-        name_(std::string(tr.name) + "+" + plan.uk.name) {
+                     const WinoSchedule& sched, const WinoTransforms& tr)
+      : p_(p), plan_(plan), u_(std::move(u)), tiles_(std::move(tiles)), nb_(sched.nb), sched_(sched), tr_(tr),
+        name_(std::string(tr.name) + "+" + plan.uk.name + (sched.by_tiles ? "/by-tiles" : "")) {
     // Gather offsets for every tile, padded to whole blocks of nb (so each
     // block's last panel reads zeros): made once at load.
     const int64_t total = static_cast<int64_t>(tiles_.size());
@@ -48,8 +69,7 @@ class ConvWinogradKernel final : public Kernel {
   }
 
   size_t scratch_bytes() const override {
-    return static_cast<size_t>(kWinoPoints) * static_cast<size_t>(nb_) *
-           static_cast<size_t>(p_.in_c + p_.out_c) * sizeof(float);
+    return block_floats() * static_cast<size_t>(sched_.by_tiles ? sched_.threads : 1) * sizeof(float);
   }
   const char* name() const override { return name_.c_str(); }
 
@@ -58,59 +78,132 @@ class ConvWinogradKernel final : public Kernel {
     const float* bias = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
     const float* residual = a.inputs.size() > 3 ? a.inputs[3].as<const float>() : nullptr;
     float* y = a.outputs[0].as<float>();
-    float* v = static_cast<float*>(a.scratch);
-    const int64_t v_stride = p_.in_c * nb_;  // one frequency's packed B
-    float* m = v + kWinoPoints * v_stride;
-    const int64_t m_stride = p_.out_c * nb_;  // one frequency's [out_c][nb] result
-    const WinoGeometry geo{p_.in_h, p_.in_w, p_.out_h, p_.out_w, p_.dilation_h, p_.dilation_w};
-    const int64_t total = static_cast<int64_t>(tiles_.size());
-    const int nr = plan_.uk.nr;
-    const int64_t m_panels = (p_.out_c + plan_.uk.mr - 1) / plan_.uk.mr;
-    const size_t u_floats = plan_.packed_a_floats();
+    float* scratch = static_cast<float*>(a.scratch);
     for (int64_t b = 0; b < p_.batch; ++b) {
-      const float* xb = x + b * p_.in_c * p_.in_h * p_.in_w;
-      const int64_t y_off = b * p_.out_c * p_.out_h * p_.out_w;
-      for (int64_t t0 = 0; t0 < total; t0 += nb_) {
-        const int64_t n = std::min(nb_, total - t0);
-        const WinoTile* tiles = tiles_.data() + t0;
-        const int64_t q_count = (n + nr - 1) / nr;
-        parallel_for(a.pool, p_.in_c, [&](int64_t c0, int64_t c1) {
-          tr_.input(gather_idx_.data(), gather_keep_.data(), t0, q_count * nr, xb, p_.in_h * p_.in_w, c0, c1,
-                    p_.in_c, nr, v, v_stride);
-        });
-        parallel_for(a.pool, kWinoPoints, [&](int64_t f0, int64_t f1) {
-          for (int64_t f = f0; f < f1; ++f) {
-            const SgemmOperand ua{u_.data() + static_cast<size_t>(f) * u_floats, 0, false, true};
-            const SgemmOperand vb{v + f * v_stride, 0, false, true};
-            sgemm_run_range(plan_, ua, vb, m + f * m_stride, nb_, SgemmEpilogue{}, nullptr, 0, m_panels, 0, q_count);
-          }
-        });
-        WinoEpilogue ep;
-        ep.bias = bias;
-        ep.residual = residual != nullptr ? residual + y_off : nullptr;
-        ep.act = p_.activation;
-        ep.clip_min = p_.clip_min;
-        ep.clip_max = p_.clip_max;
-        parallel_for(a.pool, p_.out_c, [&](int64_t o0, int64_t o1) {
-          tr_.output(geo, tiles, n, m, nb_, m_stride, o0, o1, ep, y + y_off);
-        });
-      }
+      Image img;
+      img.x = x + b * p_.in_c * p_.in_h * p_.in_w;
+      img.y = y + b * p_.out_c * p_.out_h * p_.out_w;
+      img.ep.bias = bias;
+      img.ep.residual = residual != nullptr ? residual + b * p_.out_c * p_.out_h * p_.out_w : nullptr;
+      img.ep.act = p_.activation;
+      img.ep.clip_min = p_.clip_min;
+      img.ep.clip_max = p_.clip_max;
+      if (sched_.by_tiles)
+        run_by_tiles(img, scratch, a.pool);
+      else
+        run_by_stage(img, scratch, a.pool);
     }
     return {};
   }
 
  private:
+  struct Image {
+    const float* x;
+    float* y;
+    WinoEpilogue ep;
+  };
+
+  // V (36 x in_c x nb) then M (36 x out_c x nb), rounded to whole cache lines
+  // so that by-tiles slots of different threads never share one.
+  size_t block_floats() const {
+    return static_cast<size_t>(round_up(kWinoPoints * nb_ * (p_.in_c + p_.out_c), 16));
+  }
+  int64_t v_stride() const { return p_.in_c * nb_; }   // one frequency's packed B
+  int64_t m_stride() const { return p_.out_c * nb_; }  // one frequency's [out_c][nb] result
+  WinoGeometry geometry() const {
+    return WinoGeometry{p_.in_h, p_.in_w, p_.out_h, p_.out_w, p_.dilation_h, p_.dilation_w};
+  }
+
+  // The 36 GEMMs M[f] = U[f] V[f] for frequencies [f0, f1), over q_count panels.
+  void gemms(const float* v, float* m, int64_t f0, int64_t f1, int64_t q_count) const {
+    const size_t u_floats = plan_.packed_a_floats();
+    const int64_t m_panels = (p_.out_c + plan_.uk.mr - 1) / plan_.uk.mr;
+    for (int64_t f = f0; f < f1; ++f) {
+      const SgemmOperand ua{u_.data() + static_cast<size_t>(f) * u_floats, 0, false, true};
+      const SgemmOperand vb{v + f * v_stride(), 0, false, true};
+      sgemm_run_range(plan_, ua, vb, m + f * m_stride(), nb_, SgemmEpilogue{}, nullptr, 0, m_panels, 0, q_count);
+    }
+  }
+
+  void run_by_stage(const Image& img, float* v, ThreadPool* pool) const {
+    float* m = v + kWinoPoints * v_stride();
+    const WinoGeometry geo = geometry();
+    const int64_t total = static_cast<int64_t>(tiles_.size());
+    const int nr = plan_.uk.nr;
+    for (int64_t t0 = 0; t0 < total; t0 += nb_) {
+      const int64_t n = std::min(nb_, total - t0);
+      const int64_t q_count = (n + nr - 1) / nr;
+      parallel_for(pool, p_.in_c, [&](int64_t c0, int64_t c1) {
+        tr_.input(gather_idx_.data(), gather_keep_.data(), t0, q_count * nr, img.x, p_.in_h * p_.in_w, c0, c1,
+                  p_.in_c, nr, v, v_stride());
+      });
+      parallel_for(pool, kWinoPoints, [&](int64_t f0, int64_t f1) { gemms(v, m, f0, f1, q_count); });
+      parallel_for(pool, p_.out_c, [&](int64_t o0, int64_t o1) {
+        tr_.output(geo, tiles_.data() + t0, n, m, nb_, m_stride(), o0, o1, img.ep, img.y);
+      });
+    }
+  }
+
+  void run_by_tiles(const Image& img, float* scratch, ThreadPool* pool) const {
+    const WinoGeometry geo = geometry();
+    const int64_t total = static_cast<int64_t>(tiles_.size());
+    const int nr = plan_.uk.nr;
+    const int64_t panels = (total + nr - 1) / nr, block_panels = nb_ / nr;
+    const int64_t pool_threads = pool != nullptr ? pool->num_threads() : 1;
+    const int64_t shares = std::max<int64_t>(1, std::min({sched_.threads, pool_threads, panels}));
+    parallel_for(pool, shares, [&](int64_t s0, int64_t s1) {
+      for (int64_t s = s0; s < s1; ++s) {
+        float* v = scratch + static_cast<size_t>(s) * block_floats();
+        float* m = v + kWinoPoints * v_stride();
+        for (int64_t q = panels * s / shares, q_end = panels * (s + 1) / shares; q < q_end; q += block_panels) {
+          const int64_t q_count = std::min(block_panels, q_end - q);
+          const int64_t t0 = q * nr, n = std::min(q_count * nr, total - t0);
+          tr_.input(gather_idx_.data(), gather_keep_.data(), t0, q_count * nr, img.x, p_.in_h * p_.in_w, 0,
+                    p_.in_c, p_.in_c, nr, v, v_stride());
+          gemms(v, m, 0, kWinoPoints, q_count);
+          tr_.output(geo, tiles_.data() + t0, n, m, nb_, m_stride(), 0, p_.out_c, img.ep, img.y);
+        }
+      }
+    });
+  }
+
   ConvParams p_;
   SgemmPlan plan_;
   AlignedFloats u_;
   std::vector<WinoTile> tiles_;
   int64_t nb_;
+  WinoSchedule sched_;
   int64_t table_ld_ = 0;
   std::vector<int32_t> gather_idx_;  // winograd_gather_table
   std::vector<float> gather_keep_;
   WinoTransforms tr_;
   std::string name_;
 };
+
+// By tiles when the transformed weights fit in L2 (every thread rereads
+// them once per block) and there are panels enough for a share each on a
+// few threads; otherwise by stage. Neither test looks at the thread count,
+// so the schedule, and with it the result, is the same for any.
+constexpr int64_t kByTilesMinPanels = 4;
+
+WinoSchedule winograd_schedule(const ConvParams& p, int64_t total, int nr, size_t per_tile,
+                               const KernelConfig& config) {
+  const size_t l2 = config.cpu != nullptr && config.cpu->l2_bytes != 0 ? config.cpu->l2_bytes : size_t{512} << 10;
+  const size_t u_bytes = static_cast<size_t>(kWinoPoints) * static_cast<size_t>(p.in_c * p.out_c) * sizeof(float);
+  const int64_t panels = (total + nr - 1) / nr;
+  WinoSchedule s;
+  if (u_bytes <= l2 && panels >= kByTilesMinPanels) {
+    // A block's V and M in half of L2, U and the image band in the rest.
+    s.by_tiles = true;
+    const int64_t block_panels = std::max<int64_t>(1, static_cast<int64_t>(l2 / 2 / (per_tile * nr)));
+    s.nb = std::min(block_panels, panels) * nr;
+    s.threads = std::max(1, config.num_threads);
+    return s;
+  }
+  const int64_t cap = std::max<int64_t>(nr, static_cast<int64_t>(kBlockScratchBudget / per_tile) / nr * nr);
+  s.nb = std::min(round_up(total, nr), cap);
+  return s;
+}
 
 }  // namespace
 
@@ -134,14 +227,12 @@ std::unique_ptr<Kernel> make_conv_winograd(const ConvParams& p, const float* w, 
   std::vector<WinoTile> tiles(static_cast<size_t>(total));
   winograd_f43_tiles(p, tiles.data(), total);
   // The micro-kernel (and so the panel width) that wastes least on this many
-  // tiles. Threads share the 36 GEMMs by frequency, each doing all tiles, so
-  // the choice is a one-thread one; the block size is then made of its panels.
+  // tiles; the block size is then made of its panels.
   const SgemmUkernel uk = sgemm_plan(config.isa, config.cpu, p.out_c, total, p.in_c, 1).uk;
   const int nr = uk.nr;
   const size_t per_tile = static_cast<size_t>(kWinoPoints) * static_cast<size_t>(p.in_c + p.out_c) * sizeof(float);
-  const int64_t cap = std::max<int64_t>(nr, static_cast<int64_t>(kBlockScratchBudget / per_tile) / nr * nr);
-  const int64_t nb = std::min(round_up(total, nr), cap);
-  const SgemmPlan plan = sgemm_plan_for(uk, config.cpu, p.out_c, nb, p.in_c, config.num_threads);
+  const WinoSchedule sched = winograd_schedule(p, total, nr, per_tile, config);
+  const SgemmPlan plan = sgemm_plan_for(uk, config.cpu, p.out_c, sched.nb, p.in_c, sched.by_tiles ? 1 : config.num_threads);
   // U[xi] = (G g G^T)[xi] as a [out_c][in_c] matrix, packed as A per frequency.
   const size_t u_floats = plan.packed_a_floats();
   AlignedFloats u(u_floats * kWinoPoints);
@@ -149,7 +240,7 @@ std::unique_ptr<Kernel> make_conv_winograd(const ConvParams& p, const float* w, 
   const size_t plane = static_cast<size_t>(p.out_c * p.in_c);
   for (int f = 0; f < kWinoPoints; ++f)
     sgemm_pack_a(plan, freq.data() + f * plane, p.in_c, false, u.data() + static_cast<size_t>(f) * u_floats);
-  return std::make_unique<ConvWinogradKernel>(p, plan, std::move(u), std::move(tiles), nb,
+  return std::make_unique<ConvWinogradKernel>(p, plan, std::move(u), std::move(tiles), sched,
                                               winograd_f43_transforms(config.isa));
 }
 
