@@ -8,74 +8,105 @@ namespace synet {
 
 namespace {
 
-// dst[t] = src[t * stride], t < n. Stride 2 (every strided layer we run) in a
-// loop of its own, with no aliasing, so the compiler vectorises it (two loads
-// and a shuffle per 4 floats); with a runtime stride it stayed one float at a
-// time, and the stem's and the stride-2 layers' packing was most of their time.
+// dst[t] = src[t * stride], t < n. Stride 2 (every strided layer we run)
+// goes to the kernel set's copy_even when the caller has one (this file is
+// built for the baseline ISA), else to a loop of its own with no aliasing,
+// which the compiler vectorises; with a runtime stride it stayed one float
+// at a time, and the stem's and the stride-2 layers' packing was most of
+// their time.
 void copy_stride2(const float* __restrict src, float* __restrict dst, int64_t n) {
   for (int64_t t = 0; t < n; ++t) dst[t] = src[2 * t];
 }
 
-void copy_strided(const float* src, int64_t stride, int64_t n, float* dst) {
+using CopyEvenFn = void (*)(const float* src, float* dst, int64_t n);
+
+void copy_strided(const float* src, int64_t stride, int64_t n, float* dst, CopyEvenFn copy_even) {
   if (n <= 0) return;
   if (stride == 1) {
     std::memcpy(dst, src, static_cast<size_t>(n) * sizeof(float));
   } else if (stride == 2) {
-    copy_stride2(src, dst, n);
+    if (copy_even != nullptr)
+      copy_even(src, dst, n);
+    else
+      copy_stride2(src, dst, n);
   } else {
     for (int64_t t = 0; t < n; ++t) dst[t] = src[t * stride];
   }
 }
 
-// Writes `len` outputs of one (c, kh, kw) row starting at output column ox0
-// of output row oy: d[t] = x[iy][ix0 + t*stride] or 0 outside the image.
-void gather_segment(const float* plane, int64_t in_h, int64_t in_w, int64_t iy, int64_t ix0, int64_t stride,
-                    int64_t len, float* d) {
-  if (iy < 0 || iy >= in_h) {
-    std::memset(d, 0, static_cast<size_t>(len) * sizeof(float));
-    return;
-  }
-  const float* row = plane + iy * in_w;
-  // Columns t with 0 <= ix0 + t*stride < in_w form one run [t0, t1).
-  int64_t t0 = 0;
-  if (ix0 < 0) t0 = std::min(len, (-ix0 + stride - 1) / stride);
-  int64_t t1 = len;
-  if (ix0 + (len - 1) * stride >= in_w) t1 = std::max(t0, ix0 >= in_w ? 0 : (in_w - 1 - ix0) / stride + 1);
-  for (int64_t t = 0; t < t0; ++t) d[t] = 0.f;
-  copy_strided(row + ix0 + t0 * stride, stride, t1 - t0, d + t0);
-  for (int64_t t = t1; t < len; ++t) d[t] = 0.f;
+// The run [t0, t1) of columns t < len whose input column ix0 + t*stride lies
+// inside [0, in_w); the others read padding.
+inline void column_run(int64_t ix0, int64_t len, int64_t stride, int64_t in_w, int64_t* t0, int64_t* t1) {
+  *t0 = ix0 < 0 ? std::min(len, (-ix0 + stride - 1) / stride) : 0;
+  *t1 = len;
+  if (ix0 + (len - 1) * stride >= in_w) *t1 = std::max(*t0, ix0 >= in_w ? 0 : (in_w - 1 - ix0) / stride + 1);
+}
+
+inline void zero(float* d, int64_t n) {
+  for (int64_t t = 0; t < n; ++t) d[t] = 0.f;
 }
 
 }  // namespace
 
+// A panel is one or a few runs of pixels along output rows (segments). Per
+// segment, the in-image column run of every kw is found once and (c, kh, kw)
+// steps with the row instead of being divided out of k. Packing was 32 % of
+// the 7x7 stem's samples on one thread, most of it those divisions and a
+// call per row; 21 % with this and the kernel set's copy_even.
 void im2col_pack_panel(const void* source, int64_t col0, int64_t k0, int64_t kc, int nr, float* dst) {
   const Im2colSource& s = *static_cast<const Im2colSource*>(source);
   const ConvParams& p = *s.p;
   const int64_t khw = p.kernel_h * p.kernel_w;
   const int64_t n_total = p.out_h * p.out_w;
   const int64_t plane = p.in_h * p.in_w;
-  for (int64_t r = 0; r < kc; ++r) {
-    const int64_t k = k0 + r;
-    const int64_t c = k / khw, kh = (k % khw) / p.kernel_w, kw = k % p.kernel_w;
+  const int64_t n_end = std::min<int64_t>(col0 + nr, n_total);
+  if (n_end < col0 + nr) {
+    // Columns past the last pixel are zero in every row.
+    const int64_t live = std::max<int64_t>(0, n_end - col0);
+    for (int64_t r = 0; r < kc; ++r) zero(dst + r * nr + live, nr - live);
+  }
+  constexpr int kMaxTableKw = 16;
+  int64_t run0[kMaxTableKw], run1[kMaxTableKw];
+  const bool table = p.kernel_w <= kMaxTableKw;
+  int64_t n = col0;
+  int64_t oy = n / p.out_w, ox = n % p.out_w;
+  while (n < n_end) {
+    const int64_t len = std::min(n_end - n, p.out_w - ox);
+    const int64_t ix_base = ox * p.stride_w - p.pad_left, iy_base = oy * p.stride_h - p.pad_top;
+    if (table)
+      for (int64_t kw = 0; kw < p.kernel_w; ++kw)
+        column_run(ix_base + kw * p.dilation_w, len, p.stride_w, p.in_w, &run0[kw], &run1[kw]);
+    int64_t c = k0 / khw, kh = (k0 % khw) / p.kernel_w, kw = k0 % p.kernel_w;
     const float* xc = s.x + c * plane;
-    float* d = dst + r * nr;
-    int64_t n = col0;
-    int64_t j = 0;
-    int64_t oy = n / p.out_w, ox = n % p.out_w;
-    while (j < nr) {
-      if (n >= n_total) {
-        std::memset(d + j, 0, static_cast<size_t>(nr - j) * sizeof(float));
-        break;
+    float* d = dst + (n - col0);
+    for (int64_t r = 0; r < kc; ++r, d += nr) {
+      const int64_t iy = iy_base + kh * p.dilation_h;
+      if (iy < 0 || iy >= p.in_h) {
+        zero(d, len);
+      } else {
+        const int64_t ix0 = ix_base + kw * p.dilation_w;
+        int64_t t0, t1;
+        if (table) {
+          t0 = run0[kw];
+          t1 = run1[kw];
+        } else {
+          column_run(ix0, len, p.stride_w, p.in_w, &t0, &t1);
+        }
+        zero(d, t0);
+        copy_strided(xc + iy * p.in_w + ix0 + t0 * p.stride_w, p.stride_w, t1 - t0, d + t0, s.copy_even);
+        zero(d + t1, len - t1);
       }
-      const int64_t seg = std::min<int64_t>(nr - j, p.out_w - ox);
-      const int64_t iy = oy * p.stride_h - p.pad_top + kh * p.dilation_h;
-      const int64_t ix0 = ox * p.stride_w - p.pad_left + kw * p.dilation_w;
-      gather_segment(xc, p.in_h, p.in_w, iy, ix0, p.stride_w, seg, d + j);
-      j += seg;
-      n += seg;
-      ox = 0;
-      ++oy;
+      if (++kw == p.kernel_w) {
+        kw = 0;
+        if (++kh == p.kernel_h) {
+          kh = 0;
+          xc += plane;
+        }
+      }
     }
+    n += len;
+    ox = 0;
+    ++oy;
   }
 }
 
@@ -107,7 +138,7 @@ void deal_rows(const float* const* src, int rows, int64_t len, int64_t panel_str
 // in one piece. The in-image column range of an output row depends only on
 // kw, so it is found once per row of B, not once per output row as the
 // general segment gatherer does (that overhead dominates 7x7 and 14x14 maps).
-void im2col_full_row(const ConvParams& p, const float* xc, int64_t kh, int64_t kw, float* d) {
+void im2col_full_row(const ConvParams& p, const float* xc, int64_t kh, int64_t kw, CopyEvenFn copy_even, float* d) {
   const int64_t ow = p.out_w, sw = p.stride_w;
   const int64_t ix0 = kw * p.dilation_w - p.pad_left;
   const int64_t t0 = std::min(ow, ix0 < 0 ? (-ix0 + sw - 1) / sw : 0);
@@ -138,7 +169,7 @@ void im2col_full_row(const ConvParams& p, const float* xc, int64_t kh, int64_t k
     }
     const float* src = xc + iy * p.in_w + ix0;
     for (int64_t t = 0; t < t0; ++t) d[t] = 0.f;
-    copy_strided(src + t0 * sw, sw, t1 - t0, d + t0);
+    copy_strided(src + t0 * sw, sw, t1 - t0, d + t0, copy_even);
     for (int64_t t = t1; t < ow; ++t) d[t] = 0.f;
   }
 }
@@ -182,7 +213,8 @@ void im2col_pack_a(const Im2colSource& s, int mr, int64_t k0, int64_t k1, float*
         if (pointwise) {
           src[r] = s.x + kr * pixels + n0;
         } else if (len == pixels) {
-          im2col_full_row(p, s.x + (kr / khw) * p.in_h * p.in_w, (kr % khw) / p.kernel_w, kr % p.kernel_w, rows[r]);
+          im2col_full_row(p, s.x + (kr / khw) * p.in_h * p.in_w, (kr % khw) / p.kernel_w, kr % p.kernel_w,
+                          s.copy_even, rows[r]);
         } else {
           im2col_pack_panel(&s, n0, kr, 1, static_cast<int>(len), rows[r]);
         }

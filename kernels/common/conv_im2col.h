@@ -14,6 +14,8 @@ namespace synet {
 struct Im2colSource {
   const ConvParams* p = nullptr;
   const float* x = nullptr;  // first input channel of this image and group: [in_c/group, in_h, in_w]
+  // The kernel set's VecOps::copy_even for stride-2 rows; null: a portable loop.
+  void (*copy_even)(const float* src, float* dst, int64_t n) = nullptr;
 };
 
 // SgemmPackBFn over an Im2colSource.

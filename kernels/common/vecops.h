@@ -74,6 +74,9 @@ struct VecOps {
   void (*quantize_s8)(const float* x, int8_t* q, int64_t n, float scale, int32_t zero_point) = nullptr;
   void (*dequantize_u8)(const uint8_t* q, float* x, int64_t n, float scale, int32_t zero_point) = nullptr;
   void (*dequantize_s8)(const int8_t* q, float* x, int64_t n, float scale, int32_t zero_point) = nullptr;
+  // dst[t] = src[2 * t] for t < n: the stride-2 rows of im2col (strided
+  // convolutions' packing, conv_im2col.h). Reads no further than src[2n-2].
+  void (*copy_even)(const float* src, float* dst, int64_t n) = nullptr;
   // dst[c * ld_dst + r] = act(src[r * ld_src + c] + residual[c * ld_dst + r])
   // for channels [c0, c1) and rows [0, rows); residual may be null. The
   // output pass of the pixel-major convolution (conv_pixel_major_kernel.cpp).

@@ -43,6 +43,7 @@ inline VecOps make_vec_ops(const char* isa) {
   t.dequantize_u8 = dequantize_impl<uint8_t>;
   t.dequantize_s8 = dequantize_impl<int8_t>;
   t.transpose_act = transpose_act_impl;
+  t.copy_even = copy_even_impl;
   return t;
 }
 

@@ -11,6 +11,7 @@
 
 #include "common/conv_im2col.h"
 #include "common/sgemm.h"
+#include "common/vecops.h"
 #include "ops/compute/conv_fast.h"
 
 namespace synet::compute {
@@ -19,8 +20,10 @@ namespace {
 
 class ConvGemmKernel final : public Kernel {
  public:
-  ConvGemmKernel(const ConvParams& p, bool implicit, const SgemmPlan& plan, AlignedFloats w, std::string name)
-      : p_(p), implicit_(implicit), plan_(plan), w_(std::move(w)), name_(std::move(name)) {}
+  ConvGemmKernel(const ConvParams& p, bool implicit, const SgemmPlan& plan, AlignedFloats w, const VecOps* ops,
+                 std::string name)
+      : p_(p), implicit_(implicit), plan_(plan), w_(std::move(w)),
+        copy_even_(ops != nullptr ? ops->copy_even : nullptr), name_(std::move(name)) {}
   size_t scratch_bytes() const override { return plan_.scratch_bytes(); }
   const char* name() const override { return name_.c_str(); }
 
@@ -45,7 +48,7 @@ class ConvGemmKernel final : public Kernel {
         ep.clip_max = p_.clip_max;
         const SgemmOperand wa{w_.data() + static_cast<size_t>(g) * a_floats, 0, false, true};
         SgemmOperand xb{xg, out_plane, false, false};
-        Im2colSource src{&p_, xg};
+        Im2colSource src{&p_, xg, copy_even_};
         if (implicit_) {
           xb.pack_b = im2col_pack_panel;
           xb.pack_ctx = &src;
@@ -61,6 +64,7 @@ class ConvGemmKernel final : public Kernel {
   bool implicit_;
   SgemmPlan plan_;
   AlignedFloats w_;
+  void (*copy_even_)(const float*, float*, int64_t) = nullptr;  // the kernel set's, for stride-2 packing
   std::string name_;
 };
 
@@ -74,7 +78,7 @@ std::unique_ptr<Kernel> make_gemm(const ConvParams& p, const float* w, const Ker
   for (int64_t g = 0; g < p.group; ++g)
     sgemm_pack_a(plan, w + g * cout_g * k, k, false, packed.data() + static_cast<size_t>(g) * a_floats);
   std::string name = std::string(implicit ? "conv_f32_igemm__" : "conv_f32_1x1__") + plan.uk.name;
-  return std::make_unique<ConvGemmKernel>(p, implicit, plan, std::move(packed), std::move(name));
+  return std::make_unique<ConvGemmKernel>(p, implicit, plan, std::move(packed), vec_ops(config.isa), std::move(name));
 }
 
 }  // namespace

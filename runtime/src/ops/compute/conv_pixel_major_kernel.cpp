@@ -59,7 +59,7 @@ class ConvPixelMajorKernel final : public Kernel {
       for (int64_t g = 0; g < p_.group; ++g) {
         const float* xg = x + (b * p_.in_c + g * cin_g) * in_plane;
         const int64_t y_off = (b * p_.out_c + g * cout_g) * pixels;
-        const Im2colSource src{&p_, xg};
+        const Im2colSource src{&p_, xg, ops_ != nullptr ? ops_->copy_even : nullptr};
         parallel_for(a.pool, k, [&](int64_t k0, int64_t k1) { im2col_pack_a(src, plan_.uk.mr, k0, k1, cols); });
         SgemmEpilogue ep;
         ep.col_bias = bias != nullptr ? bias + g * cout_g : nullptr;
