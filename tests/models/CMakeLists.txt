@@ -75,7 +75,8 @@ if(TARGET synet)
      cp ${CMAKE_SOURCE_DIR}/models/bundled/calib/vtest_0060.jpg ${CMAKE_SOURCE_DIR}/models/bundled/calib/vtest_0140.jpg \
         ${_cal_dir}/frames/ && \
      $<TARGET_FILE:synet> calibrate ${SYNET_ACCEPTANCE_DIR}/vit_b16_opset17.onnx --images ${_cal_dir}/frames \
-        -o ${_cal_dir}/vit_int8.synet > ${_cal_dir}/cal.txt && cat ${_cal_dir}/cal.txt && \
+        -o ${_cal_dir}/vit_int8.synet > ${_cal_dir}/cal.txt; rc=$?; cat ${_cal_dir}/cal.txt; \
+     echo \"synet calibrate exited with $rc\"; test $rc -eq 0 && \
      grep -q 'and 49 of 49 linear layers' ${_cal_dir}/cal.txt")
   set_tests_properties(model_calibrate_vit_b16_all_linear PROPERTIES LABELS model SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
