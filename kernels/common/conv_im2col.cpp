@@ -141,8 +141,8 @@ void deal_rows(const float* const* src, int rows, int64_t len, int64_t panel_str
 void im2col_full_row(const ConvParams& p, const float* xc, int64_t kh, int64_t kw, CopyEvenFn copy_even, float* d) {
   const int64_t ow = p.out_w, sw = p.stride_w;
   const int64_t ix0 = kw * p.dilation_w - p.pad_left;
-  const int64_t t0 = std::min(ow, ix0 < 0 ? (-ix0 + sw - 1) / sw : 0);
-  const int64_t t1 = std::max(t0, std::min(ow, ix0 >= p.in_w ? 0 : (p.in_w - 1 - ix0) / sw + 1));
+  int64_t t0, t1;
+  column_run(ix0, ow, sw, p.in_w, &t0, &t1);
   if (sw == 1 && p.stride_h == 1 && p.in_w == ow && std::abs(ix0) < ow) {
     // A "same" convolution: the row is the plane shifted by (dy, ix0), one
     // contiguous copy; what wraps around a row edge lands in the columns

@@ -64,15 +64,21 @@ std::vector<ConvParams> geometries() {
   };
 }
 
+// One input image of p, uniform in [-1, 1].
+std::vector<float> random_image(const ConvParams& p, std::mt19937& rng) {
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  std::vector<float> x(static_cast<size_t>(p.in_c * p.in_h * p.in_w));
+  for (float& v : x) v = u(rng);
+  return x;
+}
+
 class Im2colPackTest : public ::testing::TestWithParam<IsaLevel> {};
 
 TEST_P(Im2colPackTest, PanelsMatchIm2col) {
   const VecOps& ops = table(GetParam());
   std::mt19937 rng(61);
-  std::uniform_real_distribution<float> u(-1.f, 1.f);
   for (const ConvParams& p : geometries()) {
-    std::vector<float> x(static_cast<size_t>(p.in_c * p.in_h * p.in_w));
-    for (float& v : x) v = u(rng);
+    const std::vector<float> x = random_image(p, rng);
     const int64_t k_total = p.in_c * p.kernel_h * p.kernel_w, n_total = p.out_h * p.out_w;
     for (int nr : {8, 16, 48})
       for (int64_t col0 = 0; col0 < n_total; col0 += nr)
@@ -98,10 +104,8 @@ TEST_P(Im2colPackTest, PanelsMatchIm2col) {
 TEST_P(Im2colPackTest, PixelMajorPanelsMatchIm2col) {
   const VecOps& ops = table(GetParam());
   std::mt19937 rng(62);
-  std::uniform_real_distribution<float> u(-1.f, 1.f);
   for (const ConvParams& p : geometries()) {
-    std::vector<float> x(static_cast<size_t>(p.in_c * p.in_h * p.in_w));
-    for (float& v : x) v = u(rng);
+    const std::vector<float> x = random_image(p, rng);
     const int64_t k_total = p.in_c * p.kernel_h * p.kernel_w, n_total = p.out_h * p.out_w;
     for (int mr : {6, 8, 12}) {
       const int64_t panels = (n_total + mr - 1) / mr;
