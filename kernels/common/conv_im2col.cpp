@@ -4,34 +4,30 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "common/vecops.h"
+
 namespace synet {
 
 namespace {
 
 // dst[t] = src[t * stride], t < n. Stride 2 (every strided layer we run)
-// goes to the kernel set's copy_even when the caller has one (this file is
-// built for the baseline ISA), else to a loop of its own with no aliasing,
-// which the compiler vectorises; with a runtime stride it stayed one float
-// at a time, and the stem's and the stride-2 layers' packing was most of
-// their time.
-void copy_stride2(const float* __restrict src, float* __restrict dst, int64_t n) {
-  for (int64_t t = 0; t < n; ++t) dst[t] = src[2 * t];
-}
-
-using CopyEvenFn = void (*)(const float* src, float* dst, int64_t n);
-
-void copy_strided(const float* src, int64_t stride, int64_t n, float* dst, CopyEvenFn copy_even) {
+// goes to a kernel set's copy_even: this file is built for the baseline ISA,
+// and a loop with a runtime stride stayed one float at a time (the stem's
+// and the stride-2 layers' packing was most of their time).
+void copy_strided(const float* src, int64_t stride, int64_t n, float* dst, Im2colCopyEvenFn copy_even) {
   if (n <= 0) return;
   if (stride == 1) {
     std::memcpy(dst, src, static_cast<size_t>(n) * sizeof(float));
   } else if (stride == 2) {
-    if (copy_even != nullptr)
-      copy_even(src, dst, n);
-    else
-      copy_stride2(src, dst, n);
+    copy_even(src, dst, n);
   } else {
     for (int64_t t = 0; t < n; ++t) dst[t] = src[t * stride];
   }
+}
+
+// The source's copy_even, or the portable table's.
+Im2colCopyEvenFn copy_even_of(const Im2colSource& s) {
+  return s.copy_even != nullptr ? s.copy_even : vec_ops_portable().copy_even;
 }
 
 // The run [t0, t1) of columns t < len whose input column ix0 + t*stride lies
@@ -56,6 +52,7 @@ inline void zero(float* d, int64_t n) {
 void im2col_pack_panel(const void* source, int64_t col0, int64_t k0, int64_t kc, int nr, float* dst) {
   const Im2colSource& s = *static_cast<const Im2colSource*>(source);
   const ConvParams& p = *s.p;
+  const Im2colCopyEvenFn copy_even = copy_even_of(s);
   const int64_t khw = p.kernel_h * p.kernel_w;
   const int64_t n_total = p.out_h * p.out_w;
   const int64_t plane = p.in_h * p.in_w;
@@ -93,7 +90,7 @@ void im2col_pack_panel(const void* source, int64_t col0, int64_t k0, int64_t kc,
           column_run(ix0, len, p.stride_w, p.in_w, &t0, &t1);
         }
         zero(d, t0);
-        copy_strided(xc + iy * p.in_w + ix0 + t0 * p.stride_w, p.stride_w, t1 - t0, d + t0, s.copy_even);
+        copy_strided(xc + iy * p.in_w + ix0 + t0 * p.stride_w, p.stride_w, t1 - t0, d + t0, copy_even);
         zero(d + t1, len - t1);
       }
       if (++kw == p.kernel_w) {
@@ -138,7 +135,8 @@ void deal_rows(const float* const* src, int rows, int64_t len, int64_t panel_str
 // in one piece. The in-image column range of an output row depends only on
 // kw, so it is found once per row of B, not once per output row as the
 // general segment gatherer does (that overhead dominates 7x7 and 14x14 maps).
-void im2col_full_row(const ConvParams& p, const float* xc, int64_t kh, int64_t kw, CopyEvenFn copy_even, float* d) {
+void im2col_full_row(const ConvParams& p, const float* xc, int64_t kh, int64_t kw, Im2colCopyEvenFn copy_even,
+                     float* d) {
   const int64_t ow = p.out_w, sw = p.stride_w;
   const int64_t ix0 = kw * p.dilation_w - p.pad_left;
   int64_t t0, t1;
@@ -196,6 +194,7 @@ void im2col_pack_a(const Im2colSource& s, int mr, int64_t k0, int64_t k1, float*
   const int64_t k_total = p.in_c / p.group * p.kernel_h * p.kernel_w;
   const int64_t panel_stride = k_total * mr;
   const bool pointwise = conv_is_pointwise(p);
+  const Im2colCopyEvenFn copy_even = copy_even_of(s);
   const int64_t khw = p.kernel_h * p.kernel_w;
   // kGroup im2col rows at a time, in pixel chunks that keep them in L1, then
   // dealt out to the panels (deal_rows says why in groups).
@@ -214,7 +213,7 @@ void im2col_pack_a(const Im2colSource& s, int mr, int64_t k0, int64_t k1, float*
           src[r] = s.x + kr * pixels + n0;
         } else if (len == pixels) {
           im2col_full_row(p, s.x + (kr / khw) * p.in_h * p.in_w, (kr % khw) / p.kernel_w, kr % p.kernel_w,
-                          s.copy_even, rows[r]);
+                          copy_even, rows[r]);
         } else {
           im2col_pack_panel(&s, n0, kr, 1, static_cast<int>(len), rows[r]);
         }

@@ -11,11 +11,14 @@
 
 namespace synet {
 
+// dst[t] = src[2 * t], t < n: VecOps::copy_even.
+using Im2colCopyEvenFn = void (*)(const float* src, float* dst, int64_t n);
+
 struct Im2colSource {
   const ConvParams* p = nullptr;
   const float* x = nullptr;  // first input channel of this image and group: [in_c/group, in_h, in_w]
-  // The kernel set's VecOps::copy_even for stride-2 rows; null: a portable loop.
-  void (*copy_even)(const float* src, float* dst, int64_t n) = nullptr;
+  // The kernel set's VecOps::copy_even for stride-2 rows; null: the portable table's.
+  Im2colCopyEvenFn copy_even = nullptr;
 };
 
 // SgemmPackBFn over an Im2colSource.

@@ -191,6 +191,14 @@ void clip_impl(const float* x, float* y, int64_t n, float lo, float hi) {
 
 // QuantizeLinear: q = clamp(nearbyint(x / scale) + zp, lo, hi), NaN -> zp;
 // the reference's float operations in its order (ref/quantize_ref.cpp).
+// VecOps::copy_even. A plain loop with no aliasing: each kernel set's flags
+// vectorise it (AVX-512: two loads and one vpermt2ps per 16 floats; the
+// baseline x86-64 build, the portable table's, 4 per shufps), and GCC
+// peels the last group rather than read past src[2n-2].
+void copy_even_impl(const float* __restrict src, float* __restrict dst, int64_t n) {
+  for (int64_t t = 0; t < n; ++t) dst[t] = src[2 * t];
+}
+
 template <class Q>
 void quantize_impl(const float* x, Q* q, int64_t n, float scale, int32_t zp) {
   constexpr float lo = std::is_signed_v<Q> ? -128.f : 0.f, hi = std::is_signed_v<Q> ? 127.f : 255.f;

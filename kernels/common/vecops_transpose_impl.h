@@ -47,13 +47,5 @@ void transpose_act_impl(const float* src, int64_t ld_src, int64_t rows, const fl
   }
 }
 
-// VecOps::copy_even. A plain loop with no aliasing: each kernel set's flags
-// vectorise it (AVX-512: two loads and one vpermt2ps per 16 floats; the
-// baseline x86-64 build of conv_im2col.cpp managed 4 per shufps), and GCC
-// peels the last group rather than read past src[2n-2].
-void copy_even_impl(const float* __restrict src, float* __restrict dst, int64_t n) {
-  for (int64_t t = 0; t < n; ++t) dst[t] = src[2 * t];
-}
-
 }  // namespace
 }  // namespace synet

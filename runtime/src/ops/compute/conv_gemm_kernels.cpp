@@ -64,7 +64,7 @@ class ConvGemmKernel final : public Kernel {
   bool implicit_;
   SgemmPlan plan_;
   AlignedFloats w_;
-  void (*copy_even_)(const float*, float*, int64_t) = nullptr;  // the kernel set's, for stride-2 packing
+  Im2colCopyEvenFn copy_even_ = nullptr;  // the kernel set's, for stride-2 packing
   std::string name_;
 };
 
