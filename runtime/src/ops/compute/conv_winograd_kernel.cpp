@@ -55,12 +55,12 @@ class ConvWinogradKernel final : public Kernel {
  public:
   ConvWinogradKernel(const ConvParams& p, const SgemmPlan& plan, AlignedFloats u, std::vector<WinoTile> tiles,
                      const WinoSchedule& sched, const WinoTransforms& tr)
-      : p_(p), plan_(plan), u_(std::move(u)), tiles_(std::move(tiles)), nb_(sched.nb), sched_(sched), tr_(tr),
+      : p_(p), plan_(plan), u_(std::move(u)), tiles_(std::move(tiles)), sched_(sched), tr_(tr),
         name_(std::string(tr.name) + "+" + plan.uk.name + (sched.by_tiles ? "/by-tiles" : "")) {
     // Gather offsets for every tile, padded to whole blocks of nb (so each
     // block's last panel reads zeros): made once at load.
     const int64_t total = static_cast<int64_t>(tiles_.size());
-    table_ld_ = round_up(round_up(total, nb_), 16);
+    table_ld_ = round_up(round_up(total, sched_.nb), 16);
     const size_t table = static_cast<size_t>(table_ld_ * kWinoPoints);
     gather_idx_.resize(table);
     gather_keep_.resize(table);
@@ -106,10 +106,10 @@ class ConvWinogradKernel final : public Kernel {
   // V (36 x in_c x nb) then M (36 x out_c x nb), rounded to whole cache lines
   // so that by-tiles slots of different threads never share one.
   size_t block_floats() const {
-    return static_cast<size_t>(round_up(kWinoPoints * nb_ * (p_.in_c + p_.out_c), 16));
+    return static_cast<size_t>(round_up(kWinoPoints * sched_.nb * (p_.in_c + p_.out_c), 16));
   }
-  int64_t v_stride() const { return p_.in_c * nb_; }   // one frequency's packed B
-  int64_t m_stride() const { return p_.out_c * nb_; }  // one frequency's [out_c][nb] result
+  int64_t v_stride() const { return p_.in_c * sched_.nb; }   // one frequency's packed B
+  int64_t m_stride() const { return p_.out_c * sched_.nb; }  // one frequency's [out_c][nb] result
   WinoGeometry geometry() const {
     return WinoGeometry{p_.in_h, p_.in_w, p_.out_h, p_.out_w, p_.dilation_h, p_.dilation_w};
   }
@@ -121,7 +121,7 @@ class ConvWinogradKernel final : public Kernel {
     for (int64_t f = f0; f < f1; ++f) {
       const SgemmOperand ua{u_.data() + static_cast<size_t>(f) * u_floats, 0, false, true};
       const SgemmOperand vb{v + f * v_stride(), 0, false, true};
-      sgemm_run_range(plan_, ua, vb, m + f * m_stride(), nb_, SgemmEpilogue{}, nullptr, 0, m_panels, 0, q_count);
+      sgemm_run_range(plan_, ua, vb, m + f * m_stride(), sched_.nb, SgemmEpilogue{}, nullptr, 0, m_panels, 0, q_count);
     }
   }
 
@@ -130,8 +130,8 @@ class ConvWinogradKernel final : public Kernel {
     const WinoGeometry geo = geometry();
     const int64_t total = static_cast<int64_t>(tiles_.size());
     const int nr = plan_.uk.nr;
-    for (int64_t t0 = 0; t0 < total; t0 += nb_) {
-      const int64_t n = std::min(nb_, total - t0);
+    for (int64_t t0 = 0; t0 < total; t0 += sched_.nb) {
+      const int64_t n = std::min(sched_.nb, total - t0);
       const int64_t q_count = (n + nr - 1) / nr;
       parallel_for(pool, p_.in_c, [&](int64_t c0, int64_t c1) {
         tr_.input(gather_idx_.data(), gather_keep_.data(), t0, q_count * nr, img.x, p_.in_h * p_.in_w, c0, c1,
@@ -139,7 +139,7 @@ class ConvWinogradKernel final : public Kernel {
       });
       parallel_for(pool, kWinoPoints, [&](int64_t f0, int64_t f1) { gemms(v, m, f0, f1, q_count); });
       parallel_for(pool, p_.out_c, [&](int64_t o0, int64_t o1) {
-        tr_.output(geo, tiles_.data() + t0, n, m, nb_, m_stride(), o0, o1, img.ep, img.y);
+        tr_.output(geo, tiles_.data() + t0, n, m, sched_.nb, m_stride(), o0, o1, img.ep, img.y);
       });
     }
   }
@@ -148,7 +148,7 @@ class ConvWinogradKernel final : public Kernel {
     const WinoGeometry geo = geometry();
     const int64_t total = static_cast<int64_t>(tiles_.size());
     const int nr = plan_.uk.nr;
-    const int64_t panels = (total + nr - 1) / nr, block_panels = nb_ / nr;
+    const int64_t panels = (total + nr - 1) / nr, block_panels = sched_.nb / nr;
     const int64_t pool_threads = pool != nullptr ? pool->num_threads() : 1;
     const int64_t shares = std::max<int64_t>(1, std::min({sched_.threads, pool_threads, panels}));
     parallel_for(pool, shares, [&](int64_t s0, int64_t s1) {
@@ -161,7 +161,7 @@ class ConvWinogradKernel final : public Kernel {
           tr_.input(gather_idx_.data(), gather_keep_.data(), t0, q_count * nr, img.x, p_.in_h * p_.in_w, 0,
                     p_.in_c, p_.in_c, nr, v, v_stride());
           gemms(v, m, 0, kWinoPoints, q_count);
-          tr_.output(geo, tiles_.data() + t0, n, m, nb_, m_stride(), 0, p_.out_c, img.ep, img.y);
+          tr_.output(geo, tiles_.data() + t0, n, m, sched_.nb, m_stride(), 0, p_.out_c, img.ep, img.y);
         }
       }
     });
@@ -171,7 +171,6 @@ class ConvWinogradKernel final : public Kernel {
   SgemmPlan plan_;
   AlignedFloats u_;
   std::vector<WinoTile> tiles_;
-  int64_t nb_;
   WinoSchedule sched_;
   int64_t table_ld_ = 0;
   std::vector<int32_t> gather_idx_;  // winograd_gather_table
@@ -232,7 +231,8 @@ std::unique_ptr<Kernel> make_conv_winograd(const ConvParams& p, const float* w, 
   const int nr = uk.nr;
   const size_t per_tile = static_cast<size_t>(kWinoPoints) * static_cast<size_t>(p.in_c + p.out_c) * sizeof(float);
   const WinoSchedule sched = winograd_schedule(p, total, nr, per_tile, config);
-  const SgemmPlan plan = sgemm_plan_for(uk, config.cpu, p.out_c, sched.nb, p.in_c, sched.by_tiles ? 1 : config.num_threads);
+  const SgemmPlan plan =
+      sgemm_plan_for(uk, config.cpu, p.out_c, sched.nb, p.in_c, sched.by_tiles ? 1 : config.num_threads);
   // U[xi] = (G g G^T)[xi] as a [out_c][in_c] matrix, packed as A per frequency.
   const size_t u_floats = plan.packed_a_floats();
   AlignedFloats u(u_floats * kWinoPoints);
