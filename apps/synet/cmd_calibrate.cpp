@@ -173,7 +173,7 @@ int cmd_calibrate(int argc, char** argv) {
   const bool int8_attention = args.has("--int8-attention");
 
   // Linear layers stay single-output, as QLinear is.
-  auto model = load_model_any(args.positional[0], args.all("--input"), /*split_linear_outputs=*/false);
+  auto model = load_model_any(args.positional[0], args.all("--input"), /*fuse_linear_layers=*/false);
   if (!model.ok()) return fail("model", model.status());
   const Graph& fp32 = (*model)->graph();
   if (fp32.inputs.size() != 1 || fp32.outputs.empty())

@@ -12,10 +12,11 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 
 Expected<std::shared_ptr<const Model>> load_model_any(const std::string& path,
                                                       const std::vector<std::string>& input_shapes,
-                                                      bool split_linear_outputs) {
+                                                      bool fuse_linear_layers) {
   if (ends_with(path, ".onnx")) {
     SYNET_ASSIGN_OR_RETURN(ImportOptions options, parse_input_shape_args(input_shapes));
-    options.split_linear_outputs = split_linear_outputs;
+    options.split_linear_outputs = fuse_linear_layers;
+    options.fuse_linear_residual = fuse_linear_layers;
     SYNET_ASSIGN_OR_RETURN(Graph graph, import_onnx_file(path, options));
     return Model::from_graph(std::move(graph));
   }

@@ -11,10 +11,11 @@
 namespace synet::cli {
 
 // `input_shapes` are "NAME:1x3x240x320" strings, used only for .onnx files.
-// split_linear_outputs = false imports a linear layer cut by Slices as it
-// is (for the INT8 quantizer, whose QLinear has one output).
+// fuse_linear_layers = false imports linear layers without split outputs
+// or a fused residual (for the INT8 quantizer, whose QLinear has one
+// output and no float residual).
 Expected<std::shared_ptr<const Model>> load_model_any(const std::string& path,
                                                       const std::vector<std::string>& input_shapes,
-                                                      bool split_linear_outputs = true);
+                                                      bool fuse_linear_layers = true);
 
 }  // namespace synet::cli

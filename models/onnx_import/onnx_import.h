@@ -28,6 +28,10 @@ struct ImportOptions {
   // outputs (split_linear_outputs). `synet calibrate` turns it off: the
   // INT8 linear layer (QLinear) has a single output.
   bool split_linear_outputs = true;
+  // With fuse: a linear layer's residual Add goes into its epilogue
+  // (fuse_linear_residual). Off for `synet calibrate` too: QLinear takes
+  // no float residual.
+  bool fuse_linear_residual = true;
 };
 
 Expected<Graph> import_onnx_file(const std::string& path, const ImportOptions& options);

@@ -36,6 +36,9 @@ Status fuse_matmul_bias(Graph& g);
 // MatMul(X, constant W) read only by Slices that cut its columns into
 // windows -> MatMul with `split` outputs (the QKV projection's Q, K, V).
 Status split_linear_outputs(Graph& g);
+// MatMul | Gemm (constant weights) [+ Reshapes] + Add residual -> MatMul |
+// Gemm with the residual as input 3 [+ the Reshapes].
+Status fuse_linear_residual(Graph& g);
 // Conv [+ Add residual] [+ Relu | Clip | HardSwish] -> one Conv.
 Status fuse_conv_activation(Graph& g);
 // Conv(Concat(X, Resize(small P)...)) -> Conv(X) + a ResizeConv chain (PSP heads).

@@ -227,6 +227,31 @@ TEST(GraphQuantizerLinear, SplitOutputsStayFp32) {
   EXPECT_EQ(test::run_graph(*qg, {{"x", xv}}, {"q", "kv"}), test::run_graph(g, {{"x", xv}}, {"q", "kv"}));
 }
 
+// Likewise a MatMul with its residual Add fused (input 3): QLinear takes no
+// float residual, so it stays FP32 with the same advice and runs as before.
+TEST(GraphQuantizerLinear, FusedResidualStaysFp32) {
+  std::mt19937 rng(9);
+  Graph g;
+  const int32_t x = g.add_tensor("x", DType::kFloat32, Shape{10, 16}, TensorKind::kInput);
+  const int32_t r = g.add_tensor("r", DType::kFloat32, Shape{10, 12}, TensorKind::kInput);
+  const auto w = random_vec(16 * 12, rng, -0.5f, 0.5f);
+  const int32_t tw = g.add_constant("w", DType::kFloat32, Shape{16, 12}, w.data());
+  const int32_t y = g.add_tensor("y", DType::kFloat32, Shape{10, 12}, TensorKind::kIntermediate);
+  g.nodes.push_back(make_node("fc2", OpType::kMatMul, {x, tw, -1, r}, {y}));
+  g.inputs = {x, r};
+  g.outputs = {y};
+  EXPECT_TRUE(quantizable_nodes(g).empty());
+  QuantizeSummary sum;
+  auto qg = quantize_graph(g, {}, {}, &sum);
+  ASSERT_TRUE(qg.ok()) << qg.status().to_string();
+  EXPECT_EQ(sum.quantized_linear, 0);
+  ASSERT_EQ(sum.fp32_linear.size(), 1u);
+  EXPECT_NE(sum.fp32_linear[0].find("fc2: residual fused"), std::string::npos) << sum.fp32_linear[0];
+  EXPECT_NE(sum.fp32_linear[0].find("calibrate the .onnx file"), std::string::npos) << sum.fp32_linear[0];
+  const auto xv = random_vec(10 * 16, rng, -1.f, 1.f), rv = random_vec(10 * 12, rng, -1.f, 1.f);
+  EXPECT_EQ(test::run_graph(*qg, {{"x", xv}, {"r", rv}}, {"y"}), test::run_graph(g, {{"x", xv}, {"r", rv}}, {"y"}));
+}
+
 TEST(GraphQuantizerLinear, BiasAddStaysWhenSomethingElseReadsTheProduct) {
   std::mt19937 rng(7);
   Net n = two_layers(rng);

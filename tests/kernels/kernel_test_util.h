@@ -95,6 +95,12 @@ struct OpHarness {
     if (constant) t->data = reinterpret_cast<const std::byte*>(data.back().data());
     ins.push_back(std::move(t));
   }
+  // An optional input left out (index -1 in a graph): MatMul's bias slot
+  // before a residual.
+  void add_absent() {
+    ins.emplace_back();
+    data.emplace_back();
+  }
   // An input of another dtype (the INT8 ops' uint8 / int8): its bytes are
   // kept in a float vector, which only stores them.
   void add_bytes(const Shape& s, DType dtype, const void* bytes, size_t nbytes, bool constant) {
@@ -136,7 +142,8 @@ struct OpHarness {
     if (!k.ok()) return {};
     *kernel_name = (*k)->name();
     std::vector<TensorRef> in_refs(ins.size());
-    for (size_t i = 0; i < ins.size(); ++i) in_refs[i] = {DType::kFloat32, ins[i]->shape, data[i].data()};
+    for (size_t i = 0; i < ins.size(); ++i)
+      if (ins[i]) in_refs[i] = {DType::kFloat32, ins[i]->shape, data[i].data()};
     std::vector<std::vector<float>> ys(outs.size());
     std::vector<TensorRef> out_refs;
     for (size_t i = 0; i < outs.size(); ++i) {

@@ -7,6 +7,11 @@
 // outputs: the importer's split_linear_outputs folds the Slices that cut a
 // ViT's QKV projection into Q, K and V this way, so the GEMM stores each
 // tile once, where it belongs.
+// Both MatMul and Gemm take input 3, a residual with as many elements as
+// the output, added in the output's row-major order after the bias (the
+// importer's fuse_linear_residual: a ViT block's skip connection, reached
+// through Reshapes). It is the separate Add's sum, bit for bit, made in the
+// tile store instead of another pass over the output.
 #include <algorithm>
 #include <cstddef>
 #include <string>
@@ -27,12 +32,29 @@ namespace {
 
 bool constant_data(const TensorInfo* t) { return t != nullptr && t->is_constant() && t->data != nullptr; }
 
+// MatMul's and Gemm's input 3: true when present and valid.
+Expected<bool> check_residual(const NodeView& v, int64_t out_numel) {
+  const TensorInfo* r = v.input(3);
+  if (r == nullptr) return false;
+  if (r->dtype != DType::kFloat32 || r->shape.numel() != out_numel)
+    return InvalidModel(cat(v.where(), "the residual (input 4) must be float32 with the output's ", out_numel,
+                            " elements, got ", dtype_name(r->dtype), " ", r->shape.to_string()));
+  return true;
+}
+
+// The reference kernels' residual: the separate Add's arithmetic.
+void add_residual(const KernelArgs& a, float* y, int64_t count) {
+  const float* r = a.inputs[3].as<const float>();
+  for (int64_t i = 0; i < count; ++i) y[i] += r[i];
+}
+
 struct MatMulPlan {
   Shape out;  // the whole product; with split, output i has split[i] columns
   MatMulParams p;
   std::vector<int64_t> a_offsets, b_offsets;
   const float* bias = nullptr;  // [N] or nullptr
   std::vector<int64_t> split;   // column widths of the outputs, or empty
+  bool residual = false;         // input 3
 };
 
 // `split`: at most SgemmColumnWindows::kMax widths > 0 summing to N, one
@@ -88,7 +110,7 @@ size_t product_bytes(int64_t rows, int64_t n) {
 }
 
 Expected<MatMulPlan> plan_matmul(const NodeView& v) {
-  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 3, 1, SgemmColumnWindows::kMax));
+  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 4, 1, SgemmColumnWindows::kMax));
   SYNET_RETURN_IF_ERROR(check_attrs(v, {{"split", AttrType::kInts}}));
   SYNET_RETURN_IF_ERROR(require_float(v, 0, "A"));
   SYNET_RETURN_IF_ERROR(require_float(v, 1, "B"));
@@ -138,6 +160,9 @@ Expected<MatMulPlan> plan_matmul(const NodeView& v) {
                               constant_data(bias) ? "" : " (not a constant)"));
     plan.bias = bias->as<float>();
   }
+  SYNET_ASSIGN_OR_RETURN(plan.residual, check_residual(v, plan.out.numel()));
+  if (!plan.split.empty() && plan.residual)
+    return InvalidModel(cat(v.where(), "'split' outputs take no residual (input 4)"));
 
   // Per-batch matrix offsets; only needed when an operand is broadcast.
   bool a_plain = ra == rbatch, b_plain = rb == rbatch;
@@ -184,11 +209,12 @@ class MatMulKernel final : public Kernel {
   Status run(const KernelArgs& a) override {
     float* y = plan_.split.empty() ? a.outputs[0].as<float>() : static_cast<float*>(a.scratch);
     matmul_f32_ref(plan_.p, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), y, a.pool);
+    const int64_t rows = plan_.p.batch * plan_.p.m, n = plan_.p.n;
     if (plan_.bias != nullptr) {
-      const int64_t rows = plan_.p.batch * plan_.p.m, n = plan_.p.n;
       for (int64_t r = 0; r < rows; ++r)
         for (int64_t j = 0; j < n; ++j) y[r * n + j] += plan_.bias[j];
     }
+    if (plan_.residual) add_residual(a, y, rows * n);
     if (!plan_.split.empty()) copy_windows(plan_.split, plan_.p.batch * plan_.p.m, plan_.p.n, y, a);
     return {};
   }
@@ -198,7 +224,7 @@ class MatMulKernel final : public Kernel {
 };
 
 Expected<GemmParams> parse_gemm(const NodeView& v) {
-  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 3, 1, 1));
+  SYNET_RETURN_IF_ERROR(check_arity(v, 2, 4, 1, 1));
   SYNET_RETURN_IF_ERROR(check_attrs(v, {{"alpha", AttrType::kFloat},
                                         {"beta", AttrType::kFloat},
                                         {"transA", AttrType::kInt},
@@ -250,17 +276,19 @@ Expected<GemmParams> parse_gemm(const NodeView& v) {
 
 class GemmKernel final : public Kernel {
  public:
-  explicit GemmKernel(const GemmParams& p) : p_(p) {}
+  GemmKernel(const GemmParams& p, bool residual) : p_(p), residual_(residual) {}
   const char* name() const override { return "gemm_f32_ref"; }
   Status run(const KernelArgs& a) override {
     const float* c = a.inputs.size() > 2 ? a.inputs[2].as<const float>() : nullptr;
-    gemm_f32_ref(p_, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), c, a.outputs[0].as<float>(),
-                 a.pool);
+    float* y = a.outputs[0].as<float>();
+    gemm_f32_ref(p_, a.inputs[0].as<const float>(), a.inputs[1].as<const float>(), c, y, a.pool);
+    if (residual_) add_residual(a, y, p_.m * p_.n);
     return {};
   }
 
  private:
   GemmParams p_;
+  bool residual_;
 };
 
 // Y[M, N] = A[M, K] · B[K, N] (+ epilogue) with B a constant packed once in
@@ -273,6 +301,7 @@ class PackedBGemmKernel final : public Kernel {
   // Epilogue pieces known at create(): Gemm's C folded into a column bias.
   std::vector<float> col_bias;
   bool c_is_residual = false;  // Gemm: input 2 is a full [M, N] C added as is
+  bool residual_input = false;  // input 3 (never with c_is_residual)
   // MatMul's split outputs (set_split): stored as windows straight from the
   // tiles when every window but the last is whole NR panels, else through
   // the whole product in scratch.
@@ -293,8 +322,8 @@ class PackedBGemmKernel final : public Kernel {
   Status run(const KernelArgs& a) override {
     SgemmEpilogue ep;
     if (!col_bias.empty()) ep.col_bias = col_bias.data();
-    if (c_is_residual) {
-      ep.residual = a.inputs[2].as<const float>();
+    if (c_is_residual || residual_input) {
+      ep.residual = a.inputs[c_is_residual ? 2 : 3].as<const float>();
       ep.ld_residual = plan_.n;
     }
     SgemmOperand av{a.inputs[0].as<const float>(), lda_, trans_a_, false};
@@ -453,10 +482,12 @@ Expected<std::unique_ptr<Kernel>> matmul_create(const NodeView& v, const KernelC
     auto kernel = std::make_unique<PackedBGemmKernel>("matmul_f32", gp, std::move(packed), false, k);
     if (plan.bias != nullptr) kernel->col_bias.assign(plan.bias, plan.bias + n);
     if (!plan.split.empty()) kernel->set_split(plan);
+    kernel->residual_input = plan.residual;
     return std::unique_ptr<Kernel>(std::move(kernel));
   }
   // The paths below have no epilogue and no split outputs.
-  if (plan.bias != nullptr || !plan.split.empty()) return make_kernel<MatMulKernel>(std::move(plan));
+  if (plan.bias != nullptr || !plan.split.empty() || plan.residual)
+    return make_kernel<MatMulKernel>(std::move(plan));
   const TensorInfo* a = v.input(0);
   if (config.isa != IsaLevel::kScalar && a->shape.rank == 2 && constant_data(a) && plan.p.batch > 1 &&
       plan.p.n < sgemm_ukernel(config.isa).nr) {
@@ -491,19 +522,22 @@ uint64_t matmul_macs(const NodeView& v) {
 Status gemm_infer(const NodeView& v) {
   SYNET_ASSIGN_OR_RETURN(GemmParams p, parse_gemm(v));
   SYNET_RETURN_IF_ERROR(check_shape(v, Shape{p.m, p.n}, "output Y"));
+  SYNET_RETURN_IF_ERROR(check_residual(v, p.m * p.n).status());
   set_output(v, 0, DType::kFloat32, Shape{p.m, p.n});
   return {};
 }
 
 Expected<std::unique_ptr<Kernel>> gemm_create(const NodeView& v, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(GemmParams p, parse_gemm(v));
+  SYNET_ASSIGN_OR_RETURN(bool residual, check_residual(v, p.m * p.n));
   const TensorInfo* b = v.input(1);
   const TensorInfo* c = v.input(2);
   // C as a fused epilogue: a constant row vector (or scalar) becomes a column
   // bias pre-scaled by beta; a full [M, N] C with beta = 1 is a residual.
   const bool c_bias = c != nullptr && p.beta != 0.f && p.c_stride_m == 0 && constant_data(c);
   const bool c_full = c != nullptr && p.beta == 1.f && p.c_stride_m == p.n && p.c_stride_n == 1;
-  const bool c_ok = c == nullptr || p.beta == 0.f || c_bias || c_full;
+  // The epilogue has one residual: a full C and input 3 together run the reference.
+  const bool c_ok = c == nullptr || p.beta == 0.f || c_bias || (c_full && !residual);
   if (config.isa != IsaLevel::kScalar && constant_data(b) && c_ok && p.n > 1) {
     const SgemmPlan gp = sgemm_plan_linear(config.isa, config.cpu, p.m, p.n, p.k, config.num_threads);
     AlignedFloats packed(gp.packed_b_floats());
@@ -518,9 +552,10 @@ Expected<std::unique_ptr<Kernel>> gemm_create(const NodeView& v, const KernelCon
     } else if (c_full && p.beta != 0.f) {
       kernel->c_is_residual = true;
     }
+    kernel->residual_input = residual;
     return std::unique_ptr<Kernel>(std::move(kernel));
   }
-  return make_kernel<GemmKernel>(p);
+  return make_kernel<GemmKernel>(p, residual);
 }
 
 uint64_t gemm_macs(const NodeView& v) {
