@@ -323,8 +323,10 @@ size_t l2_bytes(const CpuFeatures* cpu) {
 // with. vit_b16 in the model (2 threads, `--compare --baseline`, paired
 // blocks): B panels of a quarter of L2 (fc1, qkv and the output projection
 // in one K block, fc2 in three of 1024) ran 1.04-1.09x faster than panels
-// in L1 (fc2 in 16 blocks of 192) in four runs. The convolutions keep
-// sgemm_plan's rule, measured on them.
+// in L1 (fc2 in 16 blocks of 192) in four runs. The pixel-major convolution
+// (resnet50's 14x14 and 7x7 layers) gained the same way; the channel-major
+// and Winograd convolutions keep sgemm_plan's rule (neutral against this
+// one in resnet50's profile).
 SgemmPlan sgemm_plan_linear(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k, int num_threads) {
   SgemmPlan p = sgemm_plan(isa, cpu, m, n, k, num_threads);
   const size_t l2 = l2_bytes(cpu);

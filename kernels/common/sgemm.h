@@ -66,9 +66,10 @@ const SgemmUkernel* sgemm_ukernel_narrow(IsaLevel isa);
 // a narrow kernel, the one that computes fewer padded multiplies is used.
 SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k, int num_threads);
 // For a linear layer: A the activations, packed per run, B the weights,
-// packed at load. The same micro-kernel as sgemm_plan, with K blocks sized
-// for a B panel streamed from L2 (a quarter of it, at most 1024 deep)
-// instead of held in L1; see sgemm.cpp.
+// packed at load (also the pixel-major convolution: A its packed im2col).
+// The same micro-kernel as sgemm_plan, with K blocks sized for a B panel
+// streamed from L2 (a quarter of it, at most 1024 deep) instead of held in
+// L1; see sgemm.cpp.
 SgemmPlan sgemm_plan_linear(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k, int num_threads);
 // The plan (cache blocking, scratch) for a micro-kernel chosen already.
 SgemmPlan sgemm_plan_for(const SgemmUkernel& uk, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k,

@@ -200,6 +200,7 @@ TEST_P(ConvFastTest, PixelMajorSmallMaps) {
       {1, 12, 5, 6, 18, 5, 1, 1, 2, 2, 2, 2, 1, "", true, false},           // 5x5
       {1, 10, 5, 3, 20, 3, 1, 4, 4, 4, 4, 4, 1, "relu", true, false},       // dilation wider than the map
       {1, 9, 6, 5, 16, 3, 1, 1, 2, 1, 0, 1, 1, "", false, true},            // rows shifted past the top
+      {1, 200, 7, 7, 50, 3, 1, 1, 1, 1, 1, 1, 1, "relu", true, true},       // K = 1800: several K blocks
   };
   for (const Geo& g : cases) check(g, "conv_f32_pixmajor__", rng);
   // Every map above is under 60 pixels, the limit (5 panels) for the

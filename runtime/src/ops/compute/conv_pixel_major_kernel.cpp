@@ -107,7 +107,14 @@ class ConvPixelMajorKernel final : public Kernel {
 std::unique_ptr<Kernel> make_conv_pixel_major_gemm(const ConvParams& p, const float* w, const KernelConfig& config) {
   const int64_t cin_g = p.in_c / p.group, cout_g = p.out_c / p.group;
   const int64_t k = cin_g * p.kernel_h * p.kernel_w;
-  const SgemmPlan plan = sgemm_plan(config.isa, config.cpu, p.out_h * p.out_w, cout_g, k, config.num_threads);
+  // A linear layer's blocking (B panels streamed from L2, K blocks up to
+  // 1024 deep): both operands are packed for the whole K, so a K block costs
+  // only another pass over Yᵀ and another tile prologue per call. resnet50's
+  // 14x14 and 7x7 layers (K = 1024-4608) went from 24-36 blocks to 1-5:
+  // layers 3-4 0.8-2.7 ms faster in three alternated profiles, the model
+  // 1.03x in one process against the L1 rule (`--compare --baseline`, both
+  // orders); kc caps of 640-2048 measured the same, 384 slower.
+  const SgemmPlan plan = sgemm_plan_linear(config.isa, config.cpu, p.out_h * p.out_w, cout_g, k, config.num_threads);
   const size_t b_floats = plan.packed_b_floats();
   AlignedFloats packed(b_floats * static_cast<size_t>(p.group));
   // Wᵀ element (k, oc) is OIHW w[oc][k]: the transposed form of the group's rows.
