@@ -328,7 +328,12 @@ size_t l2_bytes(const CpuFeatures* cpu) {
 // and Winograd convolutions keep sgemm_plan's rule (neutral against this
 // one in resnet50's profile).
 SgemmPlan sgemm_plan_linear(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k, int num_threads) {
-  SgemmPlan p = sgemm_plan(isa, cpu, m, n, k, num_threads);
+  return sgemm_plan_linear_for(sgemm_plan(isa, cpu, m, n, k, num_threads).uk, cpu, m, n, k, num_threads);
+}
+
+SgemmPlan sgemm_plan_linear_for(const SgemmUkernel& uk, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k,
+                                int num_threads) {
+  SgemmPlan p = sgemm_plan_for(uk, cpu, m, n, k, num_threads);
   const size_t l2 = l2_bytes(cpu);
   const int64_t kc_max = std::clamp<int64_t>(static_cast<int64_t>(l2 / 4 / (sizeof(float) * p.uk.nr)) / 8 * 8, 16, 1024);
   if (kc_max > p.kc) set_blocks(p, kc_max, l2);

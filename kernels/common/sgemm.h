@@ -71,6 +71,9 @@ SgemmPlan sgemm_plan(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n,
 // streamed from L2 (a quarter of it, at most 1024 deep) instead of held in
 // L1; see sgemm.cpp.
 SgemmPlan sgemm_plan_linear(IsaLevel isa, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k, int num_threads);
+// The same blocking for a micro-kernel chosen already.
+SgemmPlan sgemm_plan_linear_for(const SgemmUkernel& uk, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k,
+                                int num_threads);
 // The plan (cache blocking, scratch) for a micro-kernel chosen already.
 SgemmPlan sgemm_plan_for(const SgemmUkernel& uk, const CpuFeatures* cpu, int64_t m, int64_t n, int64_t k,
                          int num_threads);

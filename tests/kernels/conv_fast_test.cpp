@@ -209,6 +209,14 @@ TEST_P(ConvFastTest, PixelMajorSmallMaps) {
   // (12 input channels: too few for Winograd.)
   if (sgemm_ukernel(GetParam()).nr == 48)
     check({2, 12, 14, 14, 37, 3, 1, 1, 1, 1, 1, 1, 1, "hardswish", true, true}, "conv_f32_pixmajor__", rng);
+  // The threads take whole channel panels: 512 channels are 11 panels of 48
+  // (a 6 / 5 split) but 16 of 32, so AVX-512 takes its 12x32 kernel here;
+  // 2048 are 43 of 48 against 64 of 32, and keep 8x48.
+  const bool avx512 = GetParam() == IsaLevel::kAvx512;
+  check({1, 24, 7, 7, 512, 1, 1, 1, 0, 0, 0, 0, 1, "relu", true, true},
+        avx512 ? "conv_f32_pixmajor__gemm_f32_12x32__avx512" : "conv_f32_pixmajor__", rng);
+  check({1, 24, 7, 7, 2048, 1, 1, 1, 0, 0, 0, 0, 1, "", true, false},
+        avx512 ? "conv_f32_pixmajor__gemm_f32_8x48__avx512" : "conv_f32_pixmajor__", rng);
 }
 
 // 3x3 stride-1 layers on those maps with enough 2x2 tiles: Winograd F(2x2)

@@ -35,6 +35,26 @@ namespace {
 
 size_t round16(size_t n) { return (n + 15) / 16 * 16; }
 
+// The threads here take whole N panels (output channels), so an odd panel
+// count leaves one share a panel longer on two threads: resnet50's 512
+// channels are 11 panels of 48 (6 and 5) but 16 of 32. The kernel that
+// computes fewer multiplies with its panels rounded up to an even count
+// wins (the same 2 % margin for the wide kernel as sgemm_plan's rule). Not
+// a function of the thread count, so neither is the result. Layer4's 3x3
+// layers (49 pixels x 512) then take 12x32: 3.16-3.25 ms against
+// 3.46-3.50 ms for the three in the profile (three alternated rounds).
+const SgemmUkernel& pixel_major_ukernel(IsaLevel isa, int64_t m, int64_t n) {
+  const SgemmUkernel& wide = sgemm_ukernel(isa);
+  const SgemmUkernel* narrow = sgemm_ukernel_narrow(isa);
+  if (narrow == nullptr || m < 1 || n < 1) return wide;
+  auto padded = [&](const SgemmUkernel& u) {
+    const int64_t panels = (n + u.nr - 1) / u.nr;
+    const int64_t even = panels > 1 ? (panels + 1) / 2 * 2 : panels;
+    return static_cast<double>((m + u.mr - 1) / u.mr * u.mr) * static_cast<double>(even * u.nr);
+  };
+  return 1.02 * padded(*narrow) < padded(wide) ? *narrow : wide;
+}
+
 class ConvPixelMajorKernel final : public Kernel {
  public:
   ConvPixelMajorKernel(const ConvParams& p, const SgemmPlan& plan, AlignedFloats w, const VecOps* ops, std::string name)
@@ -114,7 +134,9 @@ std::unique_ptr<Kernel> make_conv_pixel_major_gemm(const ConvParams& p, const fl
   // layers 3-4 0.8-2.7 ms faster in three alternated profiles, the model
   // 1.03x in one process against the L1 rule (`--compare --baseline`, both
   // orders); kc caps of 640-2048 measured the same, 384 slower.
-  const SgemmPlan plan = sgemm_plan_linear(config.isa, config.cpu, p.out_h * p.out_w, cout_g, k, config.num_threads);
+  const int64_t pixels = p.out_h * p.out_w;
+  const SgemmPlan plan = sgemm_plan_linear_for(pixel_major_ukernel(config.isa, pixels, cout_g), config.cpu, pixels,
+                                               cout_g, k, config.num_threads);
   const size_t b_floats = plan.packed_b_floats();
   AlignedFloats packed(b_floats * static_cast<size_t>(p.group));
   // Wᵀ element (k, oc) is OIHW w[oc][k]: the transposed form of the group's rows.
