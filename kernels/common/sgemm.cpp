@@ -337,6 +337,17 @@ SgemmPlan sgemm_plan_linear_for(const SgemmUkernel& uk, const CpuFeatures* cpu, 
   const size_t l2 = l2_bytes(cpu);
   const int64_t kc_max = std::clamp<int64_t>(static_cast<int64_t>(l2 / 4 / (sizeof(float) * p.uk.nr)) / 8 * 8, 16, 1024);
   if (kc_max > p.kc) set_blocks(p, kc_max, l2);
+  // All of M in one block when its packed A and one B panel fit in 90 % of
+  // L2: each B panel, the weights from DRAM, then passes once per K block,
+  // not once per M block. vit_b16's fc1, QKV and out_proj (197 rows by a K
+  // block of 768: 614 KB, and a 147 KB panel) were blocks of 168 and 29
+  // rows; in one: 1.02 and 0.96 against two in one process (paired block
+  // medians, both orders); resnet50 1.01, 1.00. fc2 (K blocks of 1024: 1015
+  // KB) keeps two, and in one it measured the same. The M blocks do not
+  // change any sum, so the result stays the same.
+  const int64_t all_rows = round_up(std::max<int64_t>(m, 1), p.uk.mr);
+  const double block_bytes = static_cast<double>((all_rows + p.uk.nr) * p.kc) * sizeof(float);
+  if (block_bytes <= 0.9 * static_cast<double>(l2)) p.mc = all_rows;
   return p;
 }
 

@@ -242,7 +242,12 @@ TEST(SgemmPlan, LinearKBlocksStreamBFromL2) {
       const int64_t blocks = (k + lin.kc - 1) / lin.kc;
       EXPECT_LT(k - (blocks - 1) * lin.kc, lin.kc + 4) << what;
       EXPECT_GT(k - (blocks - 1) * lin.kc, lin.kc - 4 * blocks) << "uneven K blocks: " << what;
-      EXPECT_LE(lin.mc * lin.kc * static_cast<int64_t>(sizeof(float)), static_cast<int64_t>(cpu.l2_bytes / 2)) << what;
+      // The packed A block in half of L2, or all of M with a B panel in 90 % of it.
+      const int64_t a_bytes = lin.mc * lin.kc * static_cast<int64_t>(sizeof(float));
+      const int64_t b_bytes = nr * lin.kc * static_cast<int64_t>(sizeof(float));
+      EXPECT_TRUE(a_bytes <= static_cast<int64_t>(cpu.l2_bytes / 2) ||
+                  (lin.mc >= 197 && a_bytes + b_bytes <= static_cast<int64_t>(cpu.l2_bytes) * 9 / 10))
+          << what << " mc " << lin.mc;
       EXPECT_EQ(sgemm_plan_linear(isa, &cpu, 197, 768, k, 1).kc, lin.kc) << "K blocks must not depend on threads";
     }
   }
@@ -251,6 +256,10 @@ TEST(SgemmPlan, LinearKBlocksStreamBFromL2) {
   if (sgemm_ukernel(IsaLevel::kAvx512).nr == 48) {
     EXPECT_EQ(sgemm_plan_linear(IsaLevel::kAvx512, &cpu, 197, 3072, 768, 2).kc, 768);
     EXPECT_EQ(sgemm_plan_linear(IsaLevel::kAvx512, &cpu, 197, 768, 3072, 2).kc, 1024);
+    // fc1's 197 rows in one M block (614 KB of A, a 147 KB B panel); fc2's
+    // K blocks of 1024 would need 1015 KB, so two.
+    EXPECT_EQ(sgemm_plan_linear(IsaLevel::kAvx512, &cpu, 197, 3072, 768, 2).mc, 200);
+    EXPECT_LT(sgemm_plan_linear(IsaLevel::kAvx512, &cpu, 197, 768, 3072, 2).mc, 197);
   }
 }
 
