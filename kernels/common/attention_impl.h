@@ -25,7 +25,9 @@
 // state is tracked by source location, so it is set around vec.h's first
 // inclusion (which brings in immintrin.h) and covers only those lines.
 #pragma GCC diagnostic push
+#if !defined(__clang__)  // GCC's warning group; clang has none of that name
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #include "common/vec.h"
 #pragma GCC diagnostic pop

@@ -10,7 +10,9 @@
 // tracked by source location, so it is set around the first inclusion of
 // immintrin.h and covers those headers' lines only.
 #pragma GCC diagnostic push
+#if !defined(__clang__)  // GCC's warning group; clang has none of that name
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #include "common/vec.h"
 #pragma GCC diagnostic pop

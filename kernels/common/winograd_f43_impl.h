@@ -14,7 +14,9 @@
 // the instructions never read); set around immintrin.h's first inclusion, as
 // in attention_impl.h.
 #pragma GCC diagnostic push
+#if !defined(__clang__)  // GCC's warning group; clang has none of that name
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #include "common/vec.h"
 #pragma GCC diagnostic pop
