@@ -131,7 +131,7 @@ std::unique_ptr<Kernel> make_conv_pixel_major_gemm(const ConvParams& p, const fl
   // 1024 deep): both operands are packed for the whole K, so a K block costs
   // only another pass over Yᵀ and another tile prologue per call. resnet50's
   // 14x14 and 7x7 layers (K = 1024-4608) went from 24-36 blocks to 1-5:
-  // layers 3-4 0.8-2.7 ms faster in three alternated profiles, the model
+  // layers 3-4 1.3-2.6 ms faster in three alternated profiles, the model
   // 1.03x in one process against the L1 rule (`--compare --baseline`, both
   // orders); kc caps of 640-2048 measured the same, 384 slower.
   const int64_t pixels = p.out_h * p.out_w;
