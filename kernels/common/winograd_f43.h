@@ -56,8 +56,12 @@ void winograd_gather_table(const WinoGeometry& g, const WinoTile* tiles, int64_t
 // above (t_first a multiple of nr, n_pad of nr), channels [c0, c1), one image
 // x [channels][plane]. Writes V as packed SGEMM B panels of width nr:
 //   v[xi * xi_stride + (t / nr) * channels * nr + c * nr + t % nr], t from 0,
-// lanes the table marks as padding or past the last tile as zero.
-using WinoInputFn = void (*)(const int32_t* idx, const float* keep, int64_t t_first, int64_t n_pad, const float* x,
+// lanes the table marks as padding or past the last tile as zero. Vectors of
+// tiles that start at or past n_live (the block's real tiles) are stored as
+// zeros without being gathered: a block's last panel may hold a few tiles
+// (resnet50's 56x56 layers: 196 tiles, the fifth panel of 48 holds 4).
+using WinoInputFn = void (*)(const int32_t* idx, const float* keep, int64_t t_first, int64_t n_live, int64_t n_pad,
+                             const float* x,
                              int64_t plane, int64_t c0, int64_t c1, int64_t channels, int nr, float* v,
                              int64_t xi_stride);
 

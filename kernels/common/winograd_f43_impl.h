@@ -55,12 +55,19 @@ inline void wino_at(const VecF m[6], VecF o[4]) {
 // multiplying, so a NaN or Inf elsewhere in the plane cannot leak into them;
 // then all arithmetic is vector. Copying the patches value by value into a
 // staging array was a third of resnet50's 56x56 Winograd layers.
-void wino_input(const int32_t* idx, const float* keep, int64_t t_first, int64_t n_pad, const float* x, int64_t plane,
-                int64_t c0, int64_t c1, int64_t channels, int nr, float* v, int64_t xi_stride) {
+void wino_input(const int32_t* idx, const float* keep, int64_t t_first, int64_t n_live, int64_t n_pad, const float* x,
+                int64_t plane, int64_t c0, int64_t c1, int64_t channels, int nr, float* v, int64_t xi_stride) {
   const VecF half = VecF::set1(0.5f), zero = VecF::zero();
   for (int64_t c = c0; c < c1; ++c) {
     const float* src = x + c * plane;
     for (int64_t t0 = 0; t0 < n_pad; t0 += kL) {
+      if (t0 >= n_live) {
+        // No live tile in these lanes: the transform of an all-padding
+        // patch is zero, so store that without gathering it.
+        float* dst = v + (t0 / nr) * channels * nr + c * nr + t0 % nr;
+        for (int f = 0; f < kWinoPoints; ++f) zero.store(dst + f * xi_stride);
+        continue;
+      }
       const int64_t t = t_first + t0;
       const int32_t* ti = idx + (t / 16) * (kWinoPoints * 16) + t % 16;
       const float* tk = keep + (t / 16) * (kWinoPoints * 16) + t % 16;

@@ -17,11 +17,13 @@
 //    parallel region per image and no barrier; every thread rereads U, which
 //    is cheap only because it is small. ResNet's 64-channel 3x3 at 56x56
 //    (U 590 KB, 4.4 MB of V and M by stage) scaled 1.2-1.4x from one thread
-//    to two by stage.
+//    to two by stage. Panels that do not divide evenly between the threads
+//    are done by each thread for its own output channels (the input
+//    transform of those panels is then done on every thread).
 //
 // Every element is computed by one thread in a fixed order with the same
-// GEMM plan, and the schedule does not depend on the thread count, so
-// neither does the result.
+// GEMM plan (a thread's share of M panels or N panels does not change any
+// element's sum), so the result does not depend on the thread count.
 #include <algorithm>
 #include <string>
 #include <utility>
@@ -114,14 +116,16 @@ class ConvWinogradKernel final : public Kernel {
     return WinoGeometry{p_.in_h, p_.in_w, p_.out_h, p_.out_w, p_.dilation_h, p_.dilation_w};
   }
 
-  // The 36 GEMMs M[f] = U[f] V[f] for frequencies [f0, f1), over q_count panels.
-  void gemms(const float* v, float* m, int64_t f0, int64_t f1, int64_t q_count) const {
+  int64_t m_panels() const { return (p_.out_c + plan_.uk.mr - 1) / plan_.uk.mr; }
+
+  // The 36 GEMMs M[f] = U[f] V[f] for frequencies [f0, f1), over q_count
+  // panels of tiles and output-channel panels [p0, p1).
+  void gemms(const float* v, float* m, int64_t f0, int64_t f1, int64_t q_count, int64_t p0, int64_t p1) const {
     const size_t u_floats = plan_.packed_a_floats();
-    const int64_t m_panels = (p_.out_c + plan_.uk.mr - 1) / plan_.uk.mr;
     for (int64_t f = f0; f < f1; ++f) {
       const SgemmOperand ua{u_.data() + static_cast<size_t>(f) * u_floats, 0, false, true};
       const SgemmOperand vb{v + f * v_stride(), 0, false, true};
-      sgemm_run_range(plan_, ua, vb, m + f * m_stride(), sched_.nb, SgemmEpilogue{}, nullptr, 0, m_panels, 0, q_count);
+      sgemm_run_range(plan_, ua, vb, m + f * m_stride(), sched_.nb, SgemmEpilogue{}, nullptr, p0, p1, 0, q_count);
     }
   }
 
@@ -134,10 +138,10 @@ class ConvWinogradKernel final : public Kernel {
       const int64_t n = std::min(sched_.nb, total - t0);
       const int64_t q_count = (n + nr - 1) / nr;
       parallel_for(pool, p_.in_c, [&](int64_t c0, int64_t c1) {
-        tr_.input(gather_idx_.data(), gather_keep_.data(), t0, q_count * nr, img.x, p_.in_h * p_.in_w, c0, c1,
+        tr_.input(gather_idx_.data(), gather_keep_.data(), t0, n, q_count * nr, img.x, p_.in_h * p_.in_w, c0, c1,
                   p_.in_c, nr, v, v_stride());
       });
-      parallel_for(pool, kWinoPoints, [&](int64_t f0, int64_t f1) { gemms(v, m, f0, f1, q_count); });
+      parallel_for(pool, kWinoPoints, [&](int64_t f0, int64_t f1) { gemms(v, m, f0, f1, q_count, 0, m_panels()); });
       parallel_for(pool, p_.out_c, [&](int64_t o0, int64_t o1) {
         tr_.output(geo, tiles_.data() + t0, n, m, sched_.nb, m_stride(), o0, o1, img.ep, img.y);
       });
@@ -151,18 +155,28 @@ class ConvWinogradKernel final : public Kernel {
     const int64_t panels = (total + nr - 1) / nr, block_panels = sched_.nb / nr;
     const int64_t pool_threads = pool != nullptr ? pool->num_threads() : 1;
     const int64_t shares = std::max<int64_t>(1, std::min({sched_.threads, pool_threads, panels}));
+    // Whole panels are dealt evenly; the panels left over (fewer than the
+    // shares) are done by every share for its own output channels. Dealt
+    // whole, resnet50's 56x56 layers (5 panels of 48 tiles) gave one thread
+    // three panels of GEMMs and the other two.
+    const int64_t dealt = panels / shares * shares;
     parallel_for(pool, shares, [&](int64_t s0, int64_t s1) {
       for (int64_t s = s0; s < s1; ++s) {
         float* v = scratch + static_cast<size_t>(s) * block_floats();
         float* m = v + kWinoPoints * v_stride();
-        for (int64_t q = panels * s / shares, q_end = panels * (s + 1) / shares; q < q_end; q += block_panels) {
-          const int64_t q_count = std::min(block_panels, q_end - q);
+        auto block = [&](int64_t q, int64_t q_count, int64_t p0, int64_t p1) {
           const int64_t t0 = q * nr, n = std::min(q_count * nr, total - t0);
-          tr_.input(gather_idx_.data(), gather_keep_.data(), t0, q_count * nr, img.x, p_.in_h * p_.in_w, 0,
+          tr_.input(gather_idx_.data(), gather_keep_.data(), t0, n, q_count * nr, img.x, p_.in_h * p_.in_w, 0,
                     p_.in_c, p_.in_c, nr, v, v_stride());
-          gemms(v, m, 0, kWinoPoints, q_count);
-          tr_.output(geo, tiles_.data() + t0, n, m, sched_.nb, m_stride(), 0, p_.out_c, img.ep, img.y);
-        }
+          gemms(v, m, 0, kWinoPoints, q_count, p0, p1);
+          tr_.output(geo, tiles_.data() + t0, n, m, sched_.nb, m_stride(), p0 * plan_.uk.mr,
+                     std::min(p_.out_c, p1 * plan_.uk.mr), img.ep, img.y);
+        };
+        for (int64_t q = dealt * s / shares, q_end = dealt * (s + 1) / shares; q < q_end; q += block_panels)
+          block(q, std::min(block_panels, q_end - q), 0, m_panels());
+        const int64_t p0 = m_panels() * s / shares, p1 = m_panels() * (s + 1) / shares;
+        if (p0 < p1)
+          for (int64_t q = dealt; q < panels; q += block_panels) block(q, std::min(block_panels, panels - q), p0, p1);
       }
     });
   }
