@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "common/sgemm.h"
+#include "common/stem_conv.h"
 #include "kernel_test_util.h"
 #include "ops/compute/conv_fast.h"
 
@@ -146,7 +147,13 @@ TEST_P(ConvFastTest, AlgorithmChoice) {
   EXPECT_EQ(algo(64, 7, 8, 1, 1, 1, 1), ConvAlgorithm::kPointwiseGemm);         // too few channels for it
   EXPECT_EQ(algo(64, 7, 64, 3, 1, 1, 2), ConvAlgorithm::kImplicitGemm);         // grouped
   EXPECT_EQ(algo(64, 56, 128, 3, 2, 1, 1), ConvAlgorithm::kImplicitGemm);
-  EXPECT_EQ(algo(3, 224, 64, 7, 2, 1, 1), ConvAlgorithm::kImplicitGemm);
+  EXPECT_EQ(algo(3, 224, 64, 7, 2, 1, 1), ConvAlgorithm::kStem);          // resnet50's stem
+  EXPECT_EQ(algo(3, 224, 16, 3, 2, 1, 1), ConvAlgorithm::kStem);          // lraspp's
+  EXPECT_EQ(algo(5, 56, 64, 3, 2, 1, 1), ConvAlgorithm::kImplicitGemm);   // too many input channels
+  EXPECT_NE(algo(3, 224, 768, 16, 16, 1, 1), ConvAlgorithm::kStem);  // ViT patches: 768 taps
+  if (20 % stem_conv_kernels(isa).channel_block != 0) {
+    EXPECT_NE(algo(3, 56, 20, 3, 1, 1, 1), ConvAlgorithm::kStem);  // channels not whole vectors
+  }
   EXPECT_EQ(algo(256, 30, 64, 1, 1, 1, 1), ConvAlgorithm::kPointwiseGemm);
   EXPECT_EQ(algo(96, 30, 96, 3, 2, 1, 96), ConvAlgorithm::kDepthwise);
   EXPECT_EQ(algo(8, 30, 8, 3, 1, 1, 4), ConvAlgorithm::kReference);  // 2 output channels per group
@@ -168,7 +175,7 @@ TEST_P(ConvFastTest, Pointwise) {
 TEST_P(ConvFastTest, ImplicitGemmStridedStemsGroupsPadding) {
   std::mt19937 rng(22);
   const Geo cases[] = {
-      {2, 3, 31, 29, 16, 7, 2, 1, 3, 3, 3, 3, 1, "relu", true, false},     // stem
+      {2, 3, 31, 29, 18, 7, 2, 1, 3, 3, 3, 3, 1, "relu", true, false},     // stem, channels off the vector width
       {1, 16, 33, 31, 24, 3, 2, 1, 1, 1, 1, 1, 1, "", true, true},          // strided 3x3
       {1, 8, 9, 9, 12, 3, 1, 1, 0, 2, 1, 0, 1, "clip", false, false},       // asymmetric pad
       {2, 12, 17, 15, 20, 3, 1, 2, 2, 2, 2, 2, 1, "hardswish", true, true}, // dilated, 12 channels: no Winograd
@@ -287,6 +294,38 @@ TEST_P(ConvFastTest, WinogradByTilesBandsAndEpilogues) {
       EXPECT_EQ(0, std::memcmp(more.data(), two.data(), two.size() * sizeof(float)))
           << threads << " threads changed bits: " << describe(g);
     }
+  }
+}
+
+// Image-input layers: a few channels, wide windows, strides 1-3, dilation,
+// pads on any side, widths that end mid register tile (6 or 12 pixels) and
+// channel counts that take each vector chunk (4, 2 and 1 vectors).
+TEST_P(ConvFastTest, StemDirect) {
+  std::mt19937 rng(31);
+  const Geo cases[] = {
+      {1, 3, 64, 58, 64, 7, 2, 1, 3, 3, 3, 3, 1, "relu", true, false},     // resnet50's, smaller
+      {2, 3, 37, 41, 16, 3, 2, 1, 1, 1, 1, 1, 1, "hardswish", true, false}, // lraspp's
+      {1, 1, 23, 29, 48, 5, 1, 1, 2, 0, 1, 2, 1, "", false, false},
+      {1, 4, 19, 50, 112, 3, 3, 2, 0, 2, 2, 1, 1, "clip", true, true},
+      {1, 2, 9, 13, 32, 7, 1, 1, 3, 3, 3, 3, 1, "relu", false, true},
+      {1, 3, 30, 31, 80, 4, 2, 1, 1, 2, 2, 1, 1, "", true, false},
+  };
+  for (const Geo& g : cases) {
+    const int lanes = stem_conv_kernels(GetParam()).channel_block;
+    if (g.oc % lanes != 0) continue;
+    check(g, "stemconv_f32__", rng);
+    std::mt19937 same(32);
+    OpHarness h;
+    build(h, g, same);
+    std::string name;
+    const auto two = h.run(GetParam(), 2, &name);
+    const auto three = h.run(GetParam(), 3, &name);
+    EXPECT_EQ(0, std::memcmp(three.data(), two.data(), two.size() * sizeof(float))) << "3 threads: " << describe(g);
+  }
+  // Channels that are not whole vectors go to the implicit GEMM.
+  if (stem_conv_kernels(GetParam()).channel_block > 1) {
+    const Geo odd{1, 3, 20, 20, 18, 3, 1, 1, 1, 1, 1, 1, 1, "", true, false};
+    check(odd, "conv_f32_igemm__", rng);
   }
 }
 

@@ -16,7 +16,11 @@
 //    of 8, where the usual F(4x4) orientation would pad 16 tiles to 32 or
 //    48 lanes; 7x7 maps stay direct (16 tiles cannot pay for the weights'
 //    bytes);
-//  - everything else (strided, 7x7 stems, small 3x3 maps) is implicit GEMM.
+//  - a stem (at most 4 input channels and 256 taps in all, output channels
+//    a whole number of the set's channel block) runs direct from the
+//    input's stride phases (conv_stem_kernel.cpp): the implicit GEMM spent
+//    a quarter of its time gathering the stride-2 im2col of a 7x7 stem;
+//  - everything else (strided, small 3x3 maps) is implicit GEMM.
 #include <algorithm>
 
 #include "common/sgemm.h"
@@ -77,6 +81,7 @@ bool winograd_pixel_major_pays(const ConvParams& p, IsaLevel isa) {
 ConvAlgorithm choose_conv_algorithm(const ConvParams& p, IsaLevel isa) {
   if (isa == IsaLevel::kScalar) return ConvAlgorithm::kReference;
   if (p.group > 1 && p.group == p.in_c && p.group == p.out_c) return ConvAlgorithm::kDepthwise;
+  if (conv_stem_applies(p, isa)) return ConvAlgorithm::kStem;
   if (winograd_pixel_major_pays(p, isa)) return ConvAlgorithm::kWinogradPixelMajor;
   if (pixel_major_pays(p, isa)) return ConvAlgorithm::kPixelMajorGemm;
   if (conv_is_pointwise(p)) return ConvAlgorithm::kPointwiseGemm;
@@ -96,6 +101,7 @@ const char* conv_algorithm_name(ConvAlgorithm a) {
     case ConvAlgorithm::kWinograd: return "winograd-f43";
     case ConvAlgorithm::kWinogradPixelMajor: return "winograd-f23-pixel-major";
     case ConvAlgorithm::kDepthwise: return "depthwise";
+    case ConvAlgorithm::kStem: return "stem-direct";
   }
   return "?";
 }

@@ -154,6 +154,7 @@ Expected<std::unique_ptr<Kernel>> conv_create(const NodeView& v, const KernelCon
     case ConvAlgorithm::kWinograd: return make_conv_winograd(p, w->as<float>(), config);
     case ConvAlgorithm::kWinogradPixelMajor: return make_conv_winograd_pixel_major(p, w->as<float>(), config);
     case ConvAlgorithm::kDepthwise: return make_conv_depthwise(p, nullptr, config);
+    case ConvAlgorithm::kStem: return make_conv_stem(p, w->as<float>(), config);
     case ConvAlgorithm::kReference: break;
   }
   return make_kernel<ConvKernel>(p);
