@@ -91,8 +91,11 @@ inline void store_tile(const __m512 (&acc)[MR][NV], float* c, int64_t ldc, int m
 // The k loop for the first R rows of the tile (R = MR for interior tiles,
 // fewer for edge tiles: common/ukernel_rows.h). The rows computed see the
 // same FMAs in the same order, so results are unchanged.
+// lda: the k step of A, MR for a packed panel; the strided kernels below
+// pass an image's row stride and still prefetch a_next MR floats per k.
 template <int R, int MR, int NV>
-inline void accumulate_rows(int64_t kc, const float* a, const float* b, __m512 (&acc)[MR][NV], const float* a_next) {
+inline void accumulate_rows(int64_t kc, const float* a, const float* b, __m512 (&acc)[MR][NV], const float* a_next,
+                            int64_t lda = MR) {
 #pragma GCC unroll 2
   for (int64_t k = 0; k < kc; ++k) {
     __m512 bv[NV];
@@ -106,7 +109,7 @@ inline void accumulate_rows(int64_t kc, const float* a, const float* b, __m512 (
       for (int j = 0; j < NV; ++j) acc[i][j] = _mm512_fmadd_ps(ai, bv[j], acc[i][j]);
     }
     _mm_prefetch(reinterpret_cast<const char*>(a_next + k * MR), _MM_HINT_T0);
-    a += MR;
+    a += lda;
     b += 16 * NV;
   }
 }
@@ -117,6 +120,15 @@ void ukernel_8x48(int64_t kc, const float* a, const float* b, float* c, int64_t 
 #pragma GCC unroll 8
   for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = acc[i][2] = _mm512_setzero_ps();
   with_live_rows<kMr>(m, [&](auto rows) { accumulate_rows<decltype(rows)::value>(kc, a, b, acc, a_next); });
+  store_tile<kMr, 3>(acc, c, ldc, m, n, accumulate, ep);
+}
+
+void ukernel_8x48_strided_a(int64_t kc, const float* a, int64_t lda, const float* b, float* c, int64_t ldc, int m,
+                            int n, bool accumulate, const SgemmTileEpilogue* ep, const float* a_next) {
+  __m512 acc[kMr][3];
+#pragma GCC unroll 8
+  for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = acc[i][2] = _mm512_setzero_ps();
+  with_live_rows<kMr>(m, [&](auto rows) { accumulate_rows<decltype(rows)::value>(kc, a, b, acc, a_next, lda); });
   store_tile<kMr, 3>(acc, c, ldc, m, n, accumulate, ep);
 }
 
@@ -173,15 +185,25 @@ void ukernel_12x32(int64_t kc, const float* a, const float* b, float* c, int64_t
   store_tile<kMrNarrow, 2>(acc, c, ldc, m, n, accumulate, ep);
 }
 
+void ukernel_12x32_strided_a(int64_t kc, const float* a, int64_t lda, const float* b, float* c, int64_t ldc, int m,
+                             int n, bool accumulate, const SgemmTileEpilogue* ep, const float* a_next) {
+  __m512 acc[kMrNarrow][2];
+#pragma GCC unroll 12
+  for (int i = 0; i < kMrNarrow; ++i) acc[i][0] = acc[i][1] = _mm512_setzero_ps();
+  with_live_rows<kMrNarrow>(m, [&](auto rows) { accumulate_rows<decltype(rows)::value>(kc, a, b, acc, a_next, lda); });
+  store_tile<kMrNarrow, 2>(acc, c, ldc, m, n, accumulate, ep);
+}
+
 }  // namespace
 
 const SgemmUkernel& sgemm_ukernel_avx512_narrow() {
-  static const SgemmUkernel k{ukernel_12x32, kMrNarrow, kNrNarrow, "gemm_f32_12x32__avx512"};
+  static const SgemmUkernel k{ukernel_12x32, kMrNarrow, kNrNarrow, "gemm_f32_12x32__avx512", nullptr,
+                              ukernel_12x32_strided_a};
   return k;
 }
 
 const SgemmUkernel& sgemm_ukernel_avx512() {
-  static const SgemmUkernel k{ukernel_8x48, kMr, kNr, "gemm_f32_8x48__avx512", pack_a_8};
+  static const SgemmUkernel k{ukernel_8x48, kMr, kNr, "gemm_f32_8x48__avx512", pack_a_8, ukernel_8x48_strided_a};
   return k;
 }
 

@@ -171,6 +171,9 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
       if (a.packed) {
         a_base = a.data + pm0 * k * mr + k0 * mr;
         a_stride = k * mr;
+      } else if (a.in_place) {
+        a_base = a.data + pm0 * mr + k0 * a.ld;
+        a_stride = mr;
       } else {
         a_stride = kc * mr;
         pack_a_range(a.data, a.ld, a.trans, m, pm0 * mr, (pm1 - pm0) * mr, k0, kc, mr, a_stride, buf_a,
@@ -243,7 +246,12 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
             tep.clip_max = ep.clip_max;
             tep_ptr = &tep;
           }
-          plan.uk.fn(kc, a_cur, b_panel, c + p * mr * ldc, ldc, m_valid, n_valid, !first, tep_ptr, a_next);
+          if (a.in_place) {
+            plan.uk.fn_strided_a(kc, a_cur, a.ld, b_panel, c + p * mr * ldc, ldc, m_valid, n_valid, !first, tep_ptr,
+                                 a_next);
+          } else {
+            plan.uk.fn(kc, a_cur, b_panel, c + p * mr * ldc, ldc, m_valid, n_valid, !first, tep_ptr, a_next);
+          }
         }
       }
     }

@@ -99,6 +99,10 @@ struct SgemmOperand {
   // reading `data` (which is then unused).
   SgemmPackBFn pack_b = nullptr;
   const void* pack_ctx = nullptr;
+  // A only, raw and trans: read in place by the micro-kernel (its
+  // fn_strided_a, which the caller has checked the plan's kernel has),
+  // with no per-run packing and no scratch.
+  bool in_place = false;
 };
 
 // Never allocates; scratch holds plan.scratch_bytes() (64-byte aligned).

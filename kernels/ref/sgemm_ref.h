@@ -52,11 +52,20 @@ using SgemmUkernelFn = void (*)(int64_t kc, const float* a, const float* b, floa
 // [k][MR]: the per-run packing of raw activations (a ViT's linear layers).
 using SgemmPackAFn = void (*)(const float* a, int64_t lda, int64_t kc, float* d);
 
+// The same micro-kernel reading A where it lies instead of from a packed
+// panel: element (i, k) of the tile's A at a[k * lda + i] (a transposed A
+// whose MR rows are contiguous for each k: an NCHW image's pixels, for the
+// pixel-major 1x1 convolution). Only the tile's m live rows are read.
+using SgemmUkernelStridedAFn = void (*)(int64_t kc, const float* a, int64_t lda, const float* b, float* c,
+                                        int64_t ldc, int m, int n, bool accumulate, const SgemmTileEpilogue* ep,
+                                        const float* a_next);
+
 struct SgemmUkernel {
   SgemmUkernelFn fn = nullptr;
   int mr = 0, nr = 0;
   const char* name = "";  // gemm_f32_<MR>x<NR>__<isa>, as in profiles
   SgemmPackAFn pack_a = nullptr;  // optional; the driver's portable loop otherwise
+  SgemmUkernelStridedAFn fn_strided_a = nullptr;  // optional: SgemmOperand::in_place needs it
 };
 
 // Straightforward triple loop (float accumulation in k order): the ground

@@ -208,6 +208,7 @@ TEST_P(ConvFastTest, PixelMajorSmallMaps) {
       {1, 10, 5, 3, 20, 3, 1, 4, 4, 4, 4, 4, 1, "relu", true, false},       // dilation wider than the map
       {1, 9, 6, 5, 16, 3, 1, 1, 2, 1, 0, 1, 1, "", false, true},            // rows shifted past the top
       {1, 200, 7, 7, 50, 3, 1, 1, 1, 1, 1, 1, 1, "relu", true, true},       // K = 1800: several K blocks
+      {1, 1100, 7, 7, 40, 1, 1, 1, 0, 0, 0, 0, 1, "hardswish", true, true},  // 1x1, X read in place over K blocks
   };
   for (const Geo& g : cases) check(g, "conv_f32_pixmajor__", rng);
   // Every map above is under 60 pixels, the limit (5 panels) for the

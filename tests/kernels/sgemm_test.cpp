@@ -223,6 +223,52 @@ TEST_P(SgemmIsaTest, LinearPlanLongKBlocks) {
   }
 }
 
+// A read in place by the micro-kernel (SgemmOperand::in_place, the pixel-major
+// 1x1 convolution's X): every kernel of the set that has fn_strided_a, tile
+// edges in M and N, several K blocks, a row stride past M, every epilogue;
+// bit for bit the same as the packed-A path (same FMAs in the same order)
+// and on one thread and two.
+TEST_P(SgemmIsaTest, InPlaceTransposedA) {
+  std::vector<const SgemmUkernel*> kernels{&sgemm_ukernel(GetParam())};
+  if (const SgemmUkernel* narrow = sgemm_ukernel_narrow(GetParam())) kernels.push_back(narrow);
+  std::mt19937 rng(77);
+  ThreadPool pool(2);
+  int tested = 0, idx = 0;
+  for (const SgemmUkernel* uk : kernels) {
+    if (uk->fn_strided_a == nullptr) continue;
+    const int64_t shapes[][3] = {{1, 33, 7},   {uk->mr - 1, uk->nr + 1, 129}, {uk->mr + 1, 2 * uk->nr - 1, 1031},
+                                 {49, 512, 300}, {196, 100, 2500},              {37, 1, 64}};
+    for (const auto& sh : shapes) {
+      const int64_t m = sh[0], n = sh[1], k = sh[2], lda = m + 5;
+      const Problem p = make_problem(m, n, k, kAllEps[idx++ % 7], rng);
+      const SgemmPlan plan = sgemm_plan_linear_for(*uk, nullptr, m, n, k, 2);
+      std::vector<float> at(static_cast<size_t>(k * lda), std::nanf(""));  // the padding must never be read
+      for (int64_t i = 0; i < m; ++i)
+        for (int64_t q = 0; q < k; ++q) at[static_cast<size_t>(q * lda + i)] = p.a[static_cast<size_t>(i * k + q)];
+      AlignedFloats pb(plan.packed_b_floats()), pa(plan.packed_a_floats());
+      sgemm_pack_b(plan, p.b.data(), n, false, 1.f, pb.data());
+      sgemm_pack_a(plan, at.data(), lda, true, pa.data());
+      const SgemmOperand b{pb.data(), 0, false, true};
+      auto run = [&](const SgemmOperand& a, ThreadPool* tp) {
+        Scratch scratch(plan.scratch_bytes());
+        std::vector<float> c(static_cast<size_t>(m * n), std::nanf(""));
+        sgemm_run(plan, a, b, c.data(), n, p.ep, scratch.get(), tp);
+        return c;
+      };
+      const std::string what = std::string(uk->name) + " m=" + std::to_string(m) + " n=" + std::to_string(n) +
+                               " k=" + std::to_string(k);
+      const auto two = run(SgemmOperand{at.data(), lda, true, false, nullptr, nullptr, true}, &pool);
+      expect_close(two, run_ref(p), k, what);
+      const auto one = run(SgemmOperand{at.data(), lda, true, false, nullptr, nullptr, true}, nullptr);
+      EXPECT_EQ(0, std::memcmp(one.data(), two.data(), one.size() * sizeof(float))) << "threads changed bits: " << what;
+      const auto packed = run(SgemmOperand{pa.data(), 0, false, true}, &pool);
+      EXPECT_EQ(0, std::memcmp(packed.data(), two.data(), two.size() * sizeof(float))) << "differs from packed A: " << what;
+      ++tested;
+    }
+  }
+  if (tested == 0) GTEST_SKIP() << "no in-place A kernel in this set";
+}
+
 // sgemm_plan_linear: B panels of at most a quarter of L2 and 1024 deep, even
 // K blocks, never shorter than sgemm_plan's, the same for any thread count,
 // and the packed A block (mc x kc) still in half of L2.

@@ -10,7 +10,13 @@
 // Per image and group:
 //  1. im2col(X)ᵀ is packed once, straight into the GEMM's A panels
 //     (im2col_pack_a), the threads splitting K; packing inside the GEMM
-//     would repeat it per thread and per K block;
+//     would repeat it per thread and per K block. A 1x1 stride-1 layer has
+//     nothing to pack, im2col(X)ᵀ being X: where the set's micro-kernel can
+//     read A in place (fn_strided_a: a panel's MR pixels of each channel
+//     are contiguous in NCHW), it reads X directly, with no packing and no
+//     barrier before the GEMM (resnet50's 1x1 layers at 14x14 and 7x7:
+//     their profile sum 8.02-8.18 ms against 8.15-8.46, three alternated
+//     rounds; the 1024->256 layer alone on 2 threads 0.30 against 0.40 ms);
 //  2. the GEMM writes Yᵀ with bias (and the activation when there is no
 //     residual) into scratch, [pixels][oc];
 //  3. Yᵀ is transposed into the NCHW output, adding the residual and
@@ -58,7 +64,8 @@ const SgemmUkernel& pixel_major_ukernel(IsaLevel isa, int64_t m, int64_t n) {
 class ConvPixelMajorKernel final : public Kernel {
  public:
   ConvPixelMajorKernel(const ConvParams& p, const SgemmPlan& plan, AlignedFloats w, const VecOps* ops, std::string name)
-      : p_(p), plan_(plan), w_(std::move(w)), ops_(ops), name_(std::move(name)) {}
+      : p_(p), plan_(plan), w_(std::move(w)), ops_(ops), name_(std::move(name)),
+        in_place_(conv_is_pointwise(p) && plan.uk.fn_strided_a != nullptr) {}
 
   // Both GEMM operands are packed, so the GEMM needs no per-thread slot.
   size_t scratch_bytes() const override { return (round16(cols_floats()) + round16(yt_floats())) * sizeof(float); }
@@ -80,7 +87,8 @@ class ConvPixelMajorKernel final : public Kernel {
         const float* xg = x + (b * p_.in_c + g * cin_g) * in_plane;
         const int64_t y_off = (b * p_.out_c + g * cout_g) * pixels;
         const Im2colSource src{&p_, xg, ops_ != nullptr ? ops_->copy_even : nullptr};
-        parallel_for(a.pool, k, [&](int64_t k0, int64_t k1) { im2col_pack_a(src, plan_.uk.mr, k0, k1, cols); });
+        if (!in_place_)
+          parallel_for(a.pool, k, [&](int64_t k0, int64_t k1) { im2col_pack_a(src, plan_.uk.mr, k0, k1, cols); });
         SgemmEpilogue ep;
         ep.col_bias = bias != nullptr ? bias + g * cout_g : nullptr;
         if (residual == nullptr) {
@@ -88,7 +96,10 @@ class ConvPixelMajorKernel final : public Kernel {
           ep.clip_min = p_.clip_min;
           ep.clip_max = p_.clip_max;
         }
-        const SgemmOperand at{cols, 0, false, true};
+        // A 1x1 stride-1 layer's im2col(X)ᵀ is X itself: the micro-kernel reads
+        // a panel's MR pixels of each channel where they lie.
+        const SgemmOperand at = in_place_ ? SgemmOperand{xg, in_plane, true, false, nullptr, nullptr, true}
+                                          : SgemmOperand{cols, 0, false, true};
         const SgemmOperand wt{w_.data() + static_cast<size_t>(g) * b_floats, 0, false, true};
         const float* res = residual != nullptr ? residual + y_off : nullptr;
         float* yg = y + y_off;
@@ -120,6 +131,7 @@ class ConvPixelMajorKernel final : public Kernel {
   AlignedFloats w_;
   const VecOps* ops_;
   std::string name_;
+  bool in_place_;  // A read from X by the kernel's fn_strided_a, not packed
 };
 
 }  // namespace
