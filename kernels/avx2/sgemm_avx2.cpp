@@ -33,8 +33,10 @@ inline __m256 activate(__m256 v, const SgemmTileEpilogue& ep) {
 // tile of m < kMr rows (49 pixels of a 7x7 map: 8 panels of 6 and one of 1)
 // runs only its rows' FMAs. The rows computed see the same FMAs in the same
 // order, so results do not change.
+// lda: A's k step, kMr for a packed panel (see ukernel_6x16_strided_a).
 template <int R>
-inline void accumulate_rows(int64_t kc, const float* a, const float* b, __m256 (&acc)[kMr][2], const float* a_next) {
+inline void accumulate_rows(int64_t kc, const float* a, const float* b, __m256 (&acc)[kMr][2], const float* a_next,
+                            int64_t lda = kMr) {
 #pragma GCC unroll 4
   for (int64_t k = 0; k < kc; ++k) {
     const __m256 b0 = _mm256_loadu_ps(b), b1 = _mm256_loadu_ps(b + 8);
@@ -45,17 +47,18 @@ inline void accumulate_rows(int64_t kc, const float* a, const float* b, __m256 (
       acc[i][1] = _mm256_fmadd_ps(ai, b1, acc[i][1]);
     }
     _mm_prefetch(reinterpret_cast<const char*>(a_next + k * kMr), _MM_HINT_T0);
-    a += kMr;
+    a += lda;
     b += kNr;
   }
 }
 
-void ukernel_6x16(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
-                  const SgemmTileEpilogue* ep, const float* a_next) {
+// A at a k stride of lda (SgemmUkernel::fn_strided_a), else as ukernel_6x16.
+void ukernel_6x16_lda(int64_t kc, const float* a, int64_t lda, const float* b, float* c, int64_t ldc, int m, int n,
+                      bool accumulate, const SgemmTileEpilogue* ep, const float* a_next) {
   __m256 acc[kMr][2];
 #pragma GCC unroll 6
   for (int i = 0; i < kMr; ++i) acc[i][0] = acc[i][1] = _mm256_setzero_ps();
-  with_live_rows<kMr>(m, [&](auto rows) { accumulate_rows<decltype(rows)::value>(kc, a, b, acc, a_next); });
+  with_live_rows<kMr>(m, [&](auto rows) { accumulate_rows<decltype(rows)::value>(kc, a, b, acc, a_next, lda); });
   if (m == kMr && n == kNr) {
 #pragma GCC unroll 6
     for (int i = 0; i < kMr; ++i) {
@@ -83,10 +86,15 @@ void ukernel_6x16(int64_t kc, const float* a, const float* b, float* c, int64_t 
   sgemm_store_tile(tile, kNr, c, ldc, m, n, accumulate, ep);
 }
 
+void ukernel_6x16(int64_t kc, const float* a, const float* b, float* c, int64_t ldc, int m, int n, bool accumulate,
+                  const SgemmTileEpilogue* ep, const float* a_next) {
+  ukernel_6x16_lda(kc, a, kMr, b, c, ldc, m, n, accumulate, ep, a_next);
+}
+
 }  // namespace
 
 const SgemmUkernel& sgemm_ukernel_avx2() {
-  static const SgemmUkernel k{ukernel_6x16, kMr, kNr, "gemm_f32_6x16__avx2"};
+  static const SgemmUkernel k{ukernel_6x16, kMr, kNr, "gemm_f32_6x16__avx2", nullptr, ukernel_6x16_lda};
   return k;
 }
 
