@@ -67,7 +67,8 @@ class ConvPixelMajorKernel final : public Kernel {
       : p_(p), plan_(plan), w_(std::move(w)), ops_(ops), name_(std::move(name)),
         in_place_(conv_is_pointwise(p) && plan.uk.fn_strided_a != nullptr) {}
 
-  // Both GEMM operands are packed, so the GEMM needs no per-thread slot.
+  // Both GEMM operands are packed (or A read in place), so the GEMM needs no
+  // per-thread slot.
   size_t scratch_bytes() const override { return (round16(cols_floats()) + round16(yt_floats())) * sizeof(float); }
   const char* name() const override { return name_.c_str(); }
 
@@ -123,7 +124,7 @@ class ConvPixelMajorKernel final : public Kernel {
   }
 
  private:
-  size_t cols_floats() const { return plan_.packed_a_floats(); }
+  size_t cols_floats() const { return in_place_ ? 0 : plan_.packed_a_floats(); }
   size_t yt_floats() const { return static_cast<size_t>(plan_.m * plan_.n); }
 
   ConvParams p_;
