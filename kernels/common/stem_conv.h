@@ -9,8 +9,8 @@
 // the packed weights (37 KB for 64 channels) stay in L1 for the whole image.
 //
 // The implicit GEMM this replaces gathered a stride-2 im2col panel for
-// every 48 output pixels: copy_even and the panel packing were a quarter of
-// its micro-kernel's time on the LORT stem.
+// every 48 output pixels: copy_even and the panel packing took a quarter of
+// its time on the LORT stem (20 % of the samples, the micro-kernel 55 %).
 #pragma once
 
 #include <cstdint>
