@@ -55,7 +55,9 @@ void BM_Sgemm(benchmark::State& state, Shape3 s, IsaLevel isa, bool cold) {
   for (float& x : a) x = d(rng);
   for (float& x : b) x = d(rng);
   std::vector<float> c(static_cast<size_t>(s.m * s.n)), bias(static_cast<size_t>(s.a_is_weight ? s.m : s.n), 0.1f);
-  const SgemmPlan plan = sgemm_plan(isa, &cpu_features(), s.m, s.n, s.k, threads);
+  // The blocking the runtime uses: linear layers (B the weights) take sgemm_plan_linear.
+  const SgemmPlan plan = s.a_is_weight ? sgemm_plan(isa, &cpu_features(), s.m, s.n, s.k, threads)
+                                       : sgemm_plan_linear(isa, &cpu_features(), s.m, s.n, s.k, threads);
   const size_t w_floats = s.a_is_weight ? plan.packed_a_floats() : plan.packed_b_floats();
   const size_t llc = std::max<size_t>(cpu_features().l3_bytes, size_t{32} << 20);
   const size_t copies = cold ? (2 * llc) / (w_floats * sizeof(float)) + 1 : 1;
