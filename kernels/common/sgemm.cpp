@@ -129,7 +129,12 @@ bool epilogue_is_identity(const SgemmEpilogue& ep) {
 // per thread), comes from L3 on every K block: request it into L2 one call
 // (kc x MR x NR FMAs) ahead so its misses overlap that call's arithmetic
 // instead of stalling its store. Into L2 only (T1): pulled into L1 as well it
-// cost the ViT MatMuls, whose C stays in L2, a few per cent.
+// cost the ViT MatMuls, whose C stays in L2, a few per cent. Not on the first
+// K block, which only writes C: there its 24 prefetches per call cost a
+// short call more than they saved (resnet50's K = 64 1x1 layer at 56x56 on
+// one thread: 0.585-0.590 ms without, 0.601-0.684 with), and resnet50 and
+// vit_b16 ran 0.5-1 % faster without them (paired, both orders; the LORT
+// models unchanged).
 inline void prefetch_tile(const float* t, int64_t ld, int mr, int nr, int64_t rows_left) {
   const int rows = static_cast<int>(std::min<int64_t>(mr, rows_left));
   for (int i = 0; i < rows; ++i)
@@ -229,7 +234,7 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
             }
             for (int64_t l = burst; l < l1; ++l) __builtin_prefetch(next_b + l * 64, 0, 2);
           }
-          if (p + 1 < pm1) prefetch_tile(c + (p + 1) * mr * ldc, ldc, mr, nr, m - (p + 1) * mr);
+          if (p + 1 < pm1 && !first) prefetch_tile(c + (p + 1) * mr * ldc, ldc, mr, nr, m - (p + 1) * mr);
           if (last && ep.residual != nullptr && p + 1 < pm1)
             prefetch_tile(ep.residual + (p + 1) * mr * ep.ld_residual + q * nr, ep.ld_residual, mr, nr,
                           m - (p + 1) * mr);
