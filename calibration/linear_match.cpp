@@ -28,8 +28,6 @@ std::string linear_fp32_reason(const Graph& g, const Node& n) {
     return "split outputs (a .synet from `synet convert`; calibrate the .onnx file to quantize it)";
   if (input_at(n, 3) >= 0)
     return "residual fused (a .synet from `synet convert`; calibrate the .onnx file to quantize it)";
-  if (n.find_attr("activation") != nullptr)
-    return "GELU fused (a .synet from `synet convert`; calibrate the .onnx file to quantize it)";
   const TensorInfo* x = tensor(g, input_at(n, 0));
   const TensorInfo* w = tensor(g, input_at(n, 1));
   if (x == nullptr || x->dtype != DType::kFloat32) return "input is not float32";

@@ -55,10 +55,6 @@ std::vector<NodeLabel> label_nodes(const Graph& g) {
       if (node.inputs.size() > 3 && node.inputs[3] >= 0) l.op += "+Add";
       if (!act.empty()) l.op += "+" + act;
     }
-    if (node.op == OpType::kMatMul) {
-      const std::string act = node.attr_string("activation", "");
-      if (!act.empty()) l.op.append("+").append(act);
-    }
     l.name = node.name;
     l.macs = node_macs(g, node);
     labels.push_back(std::move(l));

@@ -81,10 +81,6 @@ int cmd_inspect(int argc, char** argv) {
       if (node.inputs.size() > 3 && node.inputs[3] >= 0) op += "+Add";
       if (!act.empty()) op += "+" + act;
     }
-    if (node.op == OpType::kMatMul) {
-      const std::string act = node.attr_string("activation", "");
-      if (!act.empty()) op.append("+").append(act);
-    }
     const TensorInfo& out = g.tensors[static_cast<size_t>(node.outputs.at(0))];
     std::printf("%5zu  %-20s %-36.36s %-20s %14llu\n", n, op.c_str(), node.name.c_str(), out.shape.to_string().c_str(),
                 static_cast<unsigned long long>(macs));

@@ -17,7 +17,6 @@ Expected<std::shared_ptr<const Model>> load_model_any(const std::string& path,
     SYNET_ASSIGN_OR_RETURN(ImportOptions options, parse_input_shape_args(input_shapes));
     options.split_linear_outputs = fuse_linear_layers;
     options.fuse_linear_residual = fuse_linear_layers;
-    options.fuse_linear_gelu = fuse_linear_layers;
     SYNET_ASSIGN_OR_RETURN(Graph graph, import_onnx_file(path, options));
     return Model::from_graph(std::move(graph));
   }

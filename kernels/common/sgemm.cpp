@@ -121,7 +121,7 @@ void pack_b_panel(const float* b, int64_t ldb, bool trans, float scale, int64_t 
 
 bool epilogue_is_identity(const SgemmEpilogue& ep) {
   return ep.row_bias == nullptr && ep.col_bias == nullptr && ep.residual == nullptr &&
-         ep.act == ConvActivation::kNone && ep.post_rows == nullptr;
+         ep.act == ConvActivation::kNone;
 }
 
 // The C tile the next micro-kernel call reads (or writes) lies a row stride
@@ -257,11 +257,6 @@ void compute_range(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOper
           } else {
             plan.uk.fn(kc, a_cur, b_panel, c + p * mr * ldc, ldc, m_valid, n_valid, !first, tep_ptr, a_next);
           }
-          if (last && ep.post_rows != nullptr)
-            for (int i = 0; i < m_valid; ++i) {
-              float* row = c + (p * mr + i) * ldc;
-              ep.post_rows(row, row, n_valid);
-            }
         }
       }
     }
@@ -440,7 +435,6 @@ void run_all(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b
         if (ep.col_bias) v += ep.col_bias[j];
         if (ep.residual) v += ep.residual[i * ep.ld_residual + j];
         c[i * ldc] = sgemm_activate(ep.act, ep.clip_min, ep.clip_max, v);
-        if (ep.post_rows != nullptr) ep.post_rows(c + i * ldc, c + i * ldc, 1);
       }
     }
     return;

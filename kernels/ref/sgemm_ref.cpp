@@ -32,7 +32,6 @@ void sgemm_ref(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, con
       if (ep.residual != nullptr) acc += ep.residual[i * ep.ld_residual + j];
       c[i * ldc + j] = sgemm_activate(ep.act, ep.clip_min, ep.clip_max, acc);
     }
-    if (ep.post_rows != nullptr) ep.post_rows(c + i * ldc, c + i * ldc, n);
   }
 }
 

@@ -26,11 +26,6 @@ struct SgemmEpilogue {
   int64_t ld_residual = 0;
   ConvActivation act = ConvActivation::kNone;
   float clip_min = 0.f, clip_max = 0.f;
-  // Optional elementwise function applied last, in place, to each finished
-  // row of C (y may equal x): an activation the micro-kernels do not have in
-  // registers (MatMul + GELU; the drivers call it on each tile's rows while
-  // they are still in L1, with the same vector code as the separate op).
-  void (*post_rows)(const float* x, float* y, int64_t n) = nullptr;
 };
 
 // The epilogue as one micro-kernel tile sees it: pointers already offset to

@@ -49,7 +49,6 @@ Expected<Graph> import_model(std::span<const std::byte> bytes, const ImportOptio
     SYNET_RETURN_IF_ERROR(fuse_attention(g));
     SYNET_RETURN_IF_ERROR(attention_token_major(g));
     SYNET_RETURN_IF_ERROR(fuse_matmul_bias(g));
-    if (options.fuse_linear_gelu) SYNET_RETURN_IF_ERROR(fuse_linear_gelu(g));
     if (options.split_linear_outputs) SYNET_RETURN_IF_ERROR(split_linear_outputs(g));
     if (options.fuse_linear_residual) SYNET_RETURN_IF_ERROR(fuse_linear_residual(g));
     SYNET_RETURN_IF_ERROR(fuse_hardswish(g));

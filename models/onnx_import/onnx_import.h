@@ -32,10 +32,6 @@ struct ImportOptions {
   // (fuse_linear_residual). Off for `synet calibrate` too: QLinear takes
   // no float residual.
   bool fuse_linear_residual = true;
-  // With fuse: a linear layer's Gelu goes into its epilogue
-  // (fuse_linear_gelu). Off for `synet calibrate` as well: QLinear has no
-  // GELU epilogue.
-  bool fuse_linear_gelu = true;
 };
 
 Expected<Graph> import_onnx_file(const std::string& path, const ImportOptions& options);

@@ -26,7 +26,6 @@ namespace {
 bool fusable_linear(const Graph& g, const Node& n) {
   if (n.outputs.size() != 1 || n.inputs.size() < 2 || n.inputs.size() > 3) return false;
   if (n.find_attr("split") != nullptr || tensor(g, n.outputs[0]).dtype != DType::kFloat32) return false;
-  if (n.find_attr("activation") != nullptr) return false;  // R would have to be added after it
   if (!is_const_f32(g, n.inputs[1]) || tensor(g, n.inputs[1]).shape.rank != 2) return false;
   if (n.op == OpType::kGemm)
     return n.inputs.size() < 3 || n.inputs[2] < 0 || is_const_f32(g, n.inputs[2]);

@@ -33,8 +33,6 @@ Status fuse_attention(Graph& g);
 Status attention_token_major(Graph& g);
 // MatMul(X, constant W [K, N]) + Add(constant bias of N values) -> MatMul(X, W, bias).
 Status fuse_matmul_bias(Graph& g);
-// MatMul(X, constant W [K, N] [, bias]) -> Gelu => MatMul(activation = "gelu").
-Status fuse_linear_gelu(Graph& g);
 // MatMul(X, constant W) read only by Slices that cut its columns into
 // windows -> MatMul with `split` outputs (the QKV projection's Q, K, V).
 Status split_linear_outputs(Graph& g);

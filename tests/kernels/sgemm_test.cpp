@@ -356,33 +356,6 @@ TEST(SgemmPlan, NarrowKernelWhenItPadsLess) {
   EXPECT_EQ(kept.n, 288);
 }
 
-// SgemmEpilogue::post_rows (MatMul + GELU): applied once to every element,
-// after the activation and only after the last K block, on tile edges and
-// with raw or packed operands, and the same bits on one thread and two. The
-// function is not idempotent, so a second application anywhere shows.
-void square_minus_quarter(const float* x, float* y, int64_t n) {
-  for (int64_t i = 0; i < n; ++i) y[i] = x[i] * x[i] - 0.25f;
-}
-
-TEST_P(SgemmIsaTest, PostRowsOnceAfterTheLastKBlock) {
-  std::mt19937 rng(808);
-  ThreadPool pool(2);
-  const int64_t shapes[][3] = {{9, 52, 1100}, {37, 101, 300}, {1, 7, 2500}, {197, 50, 40}};
-  int idx = 0;
-  for (const auto& s : shapes) {
-    Problem p = make_problem(s[0], s[1], s[2], idx % 2 == 0 ? Ep::kColBias : Ep::kResidualRelu, rng);
-    p.ep.post_rows = square_minus_quarter;
-    const bool linear = idx % 2 == 0, pack_a = idx == 1;
-    ++idx;
-    const std::string what = "m=" + std::to_string(p.m) + " n=" + std::to_string(p.n) + " k=" + std::to_string(p.k);
-    const auto two = run_driver(GetParam(), p, pack_a, true, false, false, 2, &pool, linear);
-    // |x| of the sum is up to ~K eps off; x^2 doubles the relative error.
-    expect_close(two, run_ref(p), 3 * p.k, what);
-    const auto one = run_driver(GetParam(), p, pack_a, true, false, false, 1, nullptr, linear);
-    EXPECT_EQ(0, std::memcmp(one.data(), two.data(), one.size() * sizeof(float))) << "threads changed bits: " << what;
-  }
-}
-
 TEST_P(SgemmIsaTest, EmptyReductionIsEpilogueOfZero) {
   std::mt19937 rng(5);
   Problem p = make_problem(3, 5, 1, Ep::kAll, rng);
@@ -476,35 +449,6 @@ TEST_P(FastOpTest, MatMulConstantBWithBias) {
   std::vector<float> want = plain.run(GetParam(), 2, &name);
   for (size_t i = 0; i < want.size(); ++i) want[i] += bias[i % 50];
   const std::vector<float> got = h.run(GetParam(), 2, &name);
-  ASSERT_EQ(got.size(), want.size());
-  for (size_t i = 0; i < got.size(); ++i) ASSERT_EQ(got[i], want[i]) << "at " << i;
-}
-
-// MatMul + GELU (activation = "gelu", the importer's fuse_linear_gelu):
-// against the scalar op, and bit for bit the packed MatMul with its bias
-// followed by this set's Gelu op, which the fused store must reproduce.
-TEST_P(FastOpTest, MatMulConstantBWithGelu) {
-  std::mt19937 rng(17);
-  const std::vector<float> a = randv(2 * 29 * 67, rng), b = randv(67 * 50, rng), bias = randv(50, rng);
-  auto matmul = [&](bool gelu) {
-    OpHarness h;
-    h.node.op = OpType::kMatMul;
-    if (gelu) h.node.set_attr_string("activation", "gelu");
-    h.add(Shape{2, 29, 67}, a, false);
-    h.add(Shape{67, 50}, b, true);
-    h.add(Shape{50}, bias, true);
-    return h;
-  };
-  OpHarness fused = matmul(true);
-  compare(fused, "matmul_f32__");
-  OpHarness plain = matmul(false);
-  std::string name;
-  const std::vector<float> product = plain.run(GetParam(), 2, &name);
-  OpHarness gelu;
-  gelu.node.op = OpType::kGelu;
-  gelu.add(Shape{2, 29, 50}, product, false);
-  const std::vector<float> want = gelu.run(GetParam(), 2, &name);
-  const std::vector<float> got = fused.run(GetParam(), 2, &name);
   ASSERT_EQ(got.size(), want.size());
   for (size_t i = 0; i < got.size(); ++i) ASSERT_EQ(got[i], want[i]) << "at " << i;
 }

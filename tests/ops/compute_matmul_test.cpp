@@ -159,19 +159,6 @@ TEST(ComputeGemm, TransposeFlagsAndBroadcastC) {
       }
 }
 
-TEST(ComputeMatMul, ActivationErrors) {
-  OpTest u(OpType::kMatMul, "fc1");
-  u.input_meta(DType::kFloat32, {3, 4}).input_meta(DType::kFloat32, {4, 5});
-  u.node().set_attr_string("activation", "relu");
-  testing::expect_error(u.infer(), {"fc1", "activation", "relu", "gelu"});
-  // GELU then a residual cannot share the epilogue (the sum would come first).
-  OpTest r(OpType::kMatMul, "fc1");
-  r.input_meta(DType::kFloat32, {3, 4}).input_meta(DType::kFloat32, {4, 5}).absent();
-  r.input_meta(DType::kFloat32, {3, 5});
-  r.node().set_attr_string("activation", "gelu");
-  testing::expect_error(r.infer(), {"fc1", "gelu", "residual"});
-}
-
 TEST(ComputeGemm, Errors) {
   OpTest t(OpType::kGemm, "fc");
   t.input_meta(DType::kFloat32, {3, 4}).input_meta(DType::kFloat32, {5, 4});

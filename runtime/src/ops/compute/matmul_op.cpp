@@ -12,11 +12,6 @@
 // importer's fuse_linear_residual: a ViT block's skip connection, reached
 // through Reshapes). It is the separate Add's sum, bit for bit, made in the
 // tile store instead of another pass over the output.
-// MatMul's attribute `activation` = "gelu" applies exact GELU to the result
-// after the bias (the importer's fuse_linear_gelu: a ViT MLP's fc1 and its
-// Gelu): the vector kernels run the Gelu op's own vector code on each tile's
-// rows while they are in L1, so the result is that op's, bit for bit. It
-// takes no residual (GELU would have to come after it).
 #include <algorithm>
 #include <cstddef>
 #include <string>
@@ -26,8 +21,6 @@
 #include "ops/compute/compute_common.h"
 #include "ops/compute/compute_defs.h"
 #include "common/sgemm.h"
-#include "common/vecops.h"
-#include "ref/gelu_ref.h"
 #include "ref/gemm_ref.h"
 #include "ref/matmul_ref.h"
 #include "str_cat.h"
@@ -62,7 +55,6 @@ struct MatMulPlan {
   const float* bias = nullptr;  // [N] or nullptr
   std::vector<int64_t> split;   // column widths of the outputs, or empty
   bool residual = false;         // input 3
-  bool gelu = false;             // activation = "gelu"
 };
 
 // `split`: at most SgemmColumnWindows::kMax widths > 0 summing to N, one
@@ -119,7 +111,7 @@ size_t product_bytes(int64_t rows, int64_t n) {
 
 Expected<MatMulPlan> plan_matmul(const NodeView& v) {
   SYNET_RETURN_IF_ERROR(check_arity(v, 2, 4, 1, SgemmColumnWindows::kMax));
-  SYNET_RETURN_IF_ERROR(check_attrs(v, {{"split", AttrType::kInts}, {"activation", AttrType::kString}}));
+  SYNET_RETURN_IF_ERROR(check_attrs(v, {{"split", AttrType::kInts}}));
   SYNET_RETURN_IF_ERROR(require_float(v, 0, "A"));
   SYNET_RETURN_IF_ERROR(require_float(v, 1, "B"));
   const Shape& as = v.input(0)->shape;
@@ -171,12 +163,6 @@ Expected<MatMulPlan> plan_matmul(const NodeView& v) {
   SYNET_ASSIGN_OR_RETURN(plan.residual, check_residual(v, plan.out.numel()));
   if (!plan.split.empty() && plan.residual)
     return InvalidModel(cat(v.where(), "'split' outputs take no residual (input 4)"));
-  const std::string act = v.node.attr_string("activation", "");
-  if (!act.empty() && act != "gelu")
-    return Unsupported(cat(v.where(), "attribute 'activation' = '", act, "' is not supported (only 'gelu')"));
-  plan.gelu = act == "gelu";
-  if (plan.gelu && plan.residual)
-    return InvalidModel(cat(v.where(), "activation 'gelu' takes no residual (input 4): GELU would come after it"));
 
   // Per-batch matrix offsets; only needed when an operand is broadcast.
   bool a_plain = ra == rbatch, b_plain = rb == rbatch;
@@ -229,7 +215,6 @@ class MatMulKernel final : public Kernel {
         for (int64_t j = 0; j < n; ++j) y[r * n + j] += plan_.bias[j];
     }
     if (plan_.residual) add_residual(a, y, rows * n);
-    if (plan_.gelu) gelu_f32_ref(y, y, rows * n, a.pool);
     if (!plan_.split.empty()) copy_windows(plan_.split, plan_.p.batch * plan_.p.m, plan_.p.n, y, a);
     return {};
   }
@@ -317,7 +302,6 @@ class PackedBGemmKernel final : public Kernel {
   std::vector<float> col_bias;
   bool c_is_residual = false;  // Gemm: input 2 is a full [M, N] C added as is
   bool residual_input = false;  // input 3 (never with c_is_residual)
-  void (*post_rows)(const float*, float*, int64_t) = nullptr;  // MatMul's GELU
   // MatMul's split outputs (set_split): stored as windows straight from the
   // tiles when every window but the last is whole NR panels, else through
   // the whole product in scratch.
@@ -338,7 +322,6 @@ class PackedBGemmKernel final : public Kernel {
   Status run(const KernelArgs& a) override {
     SgemmEpilogue ep;
     if (!col_bias.empty()) ep.col_bias = col_bias.data();
-    ep.post_rows = post_rows;
     if (c_is_residual || residual_input) {
       ep.residual = a.inputs[c_is_residual ? 2 : 3].as<const float>();
       ep.ld_residual = plan_.n;
@@ -490,9 +473,7 @@ Status matmul_infer(const NodeView& v) {
 Expected<std::unique_ptr<Kernel>> matmul_create(const NodeView& v, const KernelConfig& config) {
   SYNET_ASSIGN_OR_RETURN(MatMulPlan plan, plan_matmul(v));
   const TensorInfo* b = v.input(1);
-  const VecOps* vec = vec_ops(config.isa);
-  if (config.isa != IsaLevel::kScalar && b->shape.rank == 2 && constant_data(b) && plan.p.n > 1 &&
-      (!plan.gelu || vec != nullptr)) {
+  if (config.isa != IsaLevel::kScalar && b->shape.rank == 2 && constant_data(b) && plan.p.n > 1) {
     // B is shared by every batch item, so A's batch dims fold into M.
     const int64_t m = plan.p.batch * plan.p.m, n = plan.p.n, k = plan.p.k;
     const SgemmPlan gp = sgemm_plan_linear(config.isa, config.cpu, m, n, k, config.num_threads);
@@ -502,11 +483,10 @@ Expected<std::unique_ptr<Kernel>> matmul_create(const NodeView& v, const KernelC
     if (plan.bias != nullptr) kernel->col_bias.assign(plan.bias, plan.bias + n);
     if (!plan.split.empty()) kernel->set_split(plan);
     kernel->residual_input = plan.residual;
-    if (plan.gelu) kernel->post_rows = vec->gelu;
     return std::unique_ptr<Kernel>(std::move(kernel));
   }
   // The paths below have no epilogue and no split outputs.
-  if (plan.bias != nullptr || !plan.split.empty() || plan.residual || plan.gelu)
+  if (plan.bias != nullptr || !plan.split.empty() || plan.residual)
     return make_kernel<MatMulKernel>(std::move(plan));
   const TensorInfo* a = v.input(0);
   if (config.isa != IsaLevel::kScalar && a->shape.rank == 2 && constant_data(a) && plan.p.batch > 1 &&
