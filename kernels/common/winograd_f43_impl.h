@@ -103,55 +103,140 @@ inline void finish_row(const float* src, int n, const float* res, float* dst, co
   }
 }
 
-void wino_output(const WinoGeometry& g, const WinoTile* tiles, int64_t n, const float* m, int64_t ldm,
-                 int64_t xi_stride, int64_t oc0, int64_t oc1, const WinoEpilogue& ep, float* y) {
+// A^T M A of kL tiles [t0, t0 + lanes) for one output channel, plus the
+// bias: out[r * 4 + s] holds output (r, s) of every tile, lanes over tiles.
+inline void output_values(const float* mo, int64_t xi_stride, int64_t t0, int lanes, VecF bias, VecF out[16]) {
+  // Rows first: q[k][s] = sum_l M[k][l] A[l][s].
+  VecF rows[6][4];
+  for (int k = 0; k < 6; ++k) {
+    VecF mk[6];
+    for (int l = 0; l < 6; ++l) mk[l] = VecF::load_n(mo + (k * 6 + l) * xi_stride + t0, lanes);
+    wino_at(mk, rows[k]);
+  }
+  for (int s = 0; s < 4; ++s) {
+    VecF col[6], o[4];
+    for (int k = 0; k < 6; ++k) col[k] = rows[k][s];
+    wino_at(col, o);
+    for (int r = 0; r < 4; ++r) out[r * 4 + s] = o[r] + bias;
+  }
+}
+
+// Stores out (output_values) tile by tile: lanes over outputs instead, then
+// each tile's rows with residual and activation. Any geometry.
+inline void store_tiles(const WinoGeometry& g, const WinoTile* tiles, int lanes, VecF out[16], const float* rp,
+                        const WinoEpilogue& ep, float* yp) {
   // [tile lane][16 outputs]: each tile's rows contiguous, for row stores.
   alignas(64) float st[16 * kL];
+  for (int q0 = 0; q0 < 16; q0 += kL) {  // kL x kL blocks at a time (kL divides 16)
+    transpose_lanes(out + q0);
+    for (int l = 0; l < kL; ++l) out[q0 + l].store(st + l * 16 + q0);
+  }
+  for (int l = 0; l < lanes; ++l) {
+    const WinoTile& tile = tiles[l];
+    const float* o = st + l * 16;
+    const int rows_in = static_cast<int>(std::min<int64_t>(4, (g.out_h - tile.oy + g.dil_h - 1) / g.dil_h));
+    const int cols_in = static_cast<int>(std::min<int64_t>(4, (g.out_w - tile.ox + g.dil_w - 1) / g.dil_w));
+    for (int r = 0; r < rows_in; ++r) {
+      const int64_t at = (tile.oy + r * g.dil_h) * g.out_w + tile.ox;
+      if (g.dil_w == 1) {
+        finish_row(o + r * 4, cols_in, rp != nullptr ? rp + at : nullptr, yp + at, ep);
+        continue;
+      }
+      for (int s = 0; s < cols_in; ++s) {  // dilated: the row's outputs lie dil_w apart
+        const int64_t as = at + s * g.dil_w;
+        float val = o[r * 4 + s];
+        if (rp != nullptr) val += rp[as];
+        yp[as] = sgemm_activate(ep.act, ep.clip_min, ep.clip_max, val);
+      }
+    }
+  }
+}
+
+// Lanes [lane0, lane1) of a vector of tiles that are neighbours in one row of
+// tiles: lane l is the tile at (oy, ox + 4 (l - lane0)), so output row r of
+// these tiles is one contiguous run of the output row oy + r * dil_h.
+struct TileRun {
+  int32_t lane0, lane1, oy, ox;
+};
+// Runs per vector of tiles that the row-wise store takes: AVX-512's 16 tiles
+// over rows of 6 or more tiles (resnet50's 56x56 and 28x28 layers: 14 and 7).
+constexpr int kMaxRuns = 4;
+
+// The runs of tiles [0, lanes) (dil_w 1); 0 when they need more than kMaxRuns.
+inline int tile_runs(const WinoTile* tiles, int lanes, TileRun* runs) {
+  int count = 0;
+  for (int l = 0; l < lanes; ++l) {
+    const WinoTile& t = tiles[l];
+    if (count > 0) {
+      TileRun& last = runs[count - 1];
+      if (t.oy == last.oy && t.ox == last.ox + 4 * (l - last.lane0)) {
+        last.lane1 = l + 1;
+        continue;
+      }
+    }
+    if (count == kMaxRuns) return 0;
+    runs[count++] = TileRun{l, l + 1, t.oy, t.ox};
+  }
+  return count;
+}
+
+// Stores out (output_values) row by row: output row r's four vectors
+// interleaved (element 4 l + s is tile lane l's output s) are each run's
+// outputs in order, one contiguous stretch of an output row. On AVX-512, 8
+// permutes and a few row-long stores per row instead of a 16 x 16 transpose
+// and 64 four-float stores (the output transform of resnet50's 56x56 layer
+// 2.9x faster in `perf`). Same values, residual and activation, same order.
+inline void store_runs(const WinoGeometry& g, const TileRun* runs, int run_count, const VecF out[16], const float* rp,
+                       const WinoEpilogue& ep, float* yp) {
+  alignas(64) float st[4 * kL];
+  for (int r = 0; r < 4; ++r) {
+    store_interleaved4(out + r * 4, st);
+    for (int i = 0; i < run_count; ++i) {
+      const TileRun& run = runs[i];
+      const int64_t y = run.oy + r * g.dil_h;
+      if (y >= g.out_h) continue;
+      const int len = static_cast<int>(std::min<int64_t>(4 * (run.lane1 - run.lane0), g.out_w - run.ox));
+      const int64_t at = y * g.out_w + run.ox;
+      const float* src = st + 4 * run.lane0;
+      for (int j = 0; j < len; j += kL) {
+        const int k = std::min(kL, len - j);
+        VecF v = VecF::load_n(src + j, k);
+        if (rp != nullptr) v = v + VecF::load_n(rp + at + j, k);
+        conv_activate(v, ep.act, ep.clip_min, ep.clip_max).store_n(yp + at + j, k);
+      }
+    }
+  }
+}
+
+void wino_output(const WinoGeometry& g, const WinoTile* tiles, int64_t n, const float* m, int64_t ldm,
+                 int64_t xi_stride, int64_t oc0, int64_t oc1, const WinoEpilogue& ep, float* y) {
   const int64_t plane_size = g.out_h * g.out_w;
-  for (int64_t oc = oc0; oc < oc1; ++oc) {
-    const float* mo = m + oc * ldm;
-    const VecF bias = VecF::set1(ep.bias != nullptr ? ep.bias[oc] : 0.f);
-    float* yp = y + oc * plane_size;
-    const float* rp = ep.residual != nullptr ? ep.residual + oc * plane_size : nullptr;
-    for (int64_t t0 = 0; t0 < n; t0 += kL) {
-      const int lanes = static_cast<int>(std::min<int64_t>(n - t0, kL));
-      // Rows first: q[k][s] = sum_l M[k][l] A[l][s].
-      VecF rows[6][4];
-      for (int k = 0; k < 6; ++k) {
-        VecF mk[6];
-        for (int l = 0; l < 6; ++l) mk[l] = VecF::load_n(mo + (k * 6 + l) * xi_stride + t0, lanes);
-        wino_at(mk, rows[k]);
-      }
-      VecF out[16];  // out[r * 4 + s], lanes over tiles
-      for (int s = 0; s < 4; ++s) {
-        VecF col[6], o[4];
-        for (int k = 0; k < 6; ++k) col[k] = rows[k][s];
-        wino_at(col, o);
-        for (int r = 0; r < 4; ++r) out[r * 4 + s] = o[r] + bias;
-      }
-      // Lanes over outputs instead, kL x kL blocks at a time (kL divides 16).
-      for (int q0 = 0; q0 < 16; q0 += kL) {
-        transpose_lanes(out + q0);
-        for (int l = 0; l < kL; ++l) out[q0 + l].store(st + l * 16 + q0);
-      }
-      for (int l = 0; l < lanes; ++l) {
-        const WinoTile& tile = tiles[t0 + l];
-        const float* o = st + l * 16;
-        const int rows_in = static_cast<int>(std::min<int64_t>(4, (g.out_h - tile.oy + g.dil_h - 1) / g.dil_h));
-        const int cols_in = static_cast<int>(std::min<int64_t>(4, (g.out_w - tile.ox + g.dil_w - 1) / g.dil_w));
-        for (int r = 0; r < rows_in; ++r) {
-          const int64_t at = (tile.oy + r * g.dil_h) * g.out_w + tile.ox;
-          if (g.dil_w == 1) {
-            finish_row(o + r * 4, cols_in, rp != nullptr ? rp + at : nullptr, yp + at, ep);
-            continue;
-          }
-          for (int s = 0; s < cols_in; ++s) {  // dilated: the row's outputs lie dil_w apart
-            const int64_t as = at + s * g.dil_w;
-            float val = o[r * 4 + s];
-            if (rp != nullptr) val += rp[as];
-            yp[as] = sgemm_activate(ep.act, ep.clip_min, ep.clip_max, val);
-          }
-        }
+  // The runs of each vector of tiles, found once for all output channels, in
+  // chunks of tiles whose runs fit on the stack (4 KB); 0 runs: tile by tile.
+  constexpr int64_t kChunkVectors = 64;
+  TileRun runs[kChunkVectors][kMaxRuns];
+  int run_counts[kChunkVectors];
+  for (int64_t c0 = 0; c0 < n; c0 += kChunkVectors * kL) {
+    const int64_t c1 = std::min(n, c0 + kChunkVectors * kL);
+    for (int64_t t0 = c0; t0 < c1; t0 += kL) {
+      const int lanes = static_cast<int>(std::min<int64_t>(c1 - t0, kL));
+      const int64_t v = (t0 - c0) / kL;
+      run_counts[v] = g.dil_w == 1 ? tile_runs(tiles + t0, lanes, runs[v]) : 0;
+    }
+    for (int64_t oc = oc0; oc < oc1; ++oc) {
+      const float* mo = m + oc * ldm;
+      const VecF bias = VecF::set1(ep.bias != nullptr ? ep.bias[oc] : 0.f);
+      float* yp = y + oc * plane_size;
+      const float* rp = ep.residual != nullptr ? ep.residual + oc * plane_size : nullptr;
+      for (int64_t t0 = c0; t0 < c1; t0 += kL) {
+        const int lanes = static_cast<int>(std::min<int64_t>(c1 - t0, kL));
+        VecF out[16];  // out[r * 4 + s], lanes over tiles
+        output_values(mo, xi_stride, t0, lanes, bias, out);
+        const int64_t v = (t0 - c0) / kL;
+        if (run_counts[v] > 0)
+          store_runs(g, runs[v], run_counts[v], out, rp, ep, yp);
+        else
+          store_tiles(g, tiles + t0, lanes, out, rp, ep, yp);
       }
     }
   }
