@@ -60,10 +60,13 @@ void winograd_gather_table(const WinoGeometry& g, const WinoTile* tiles, int64_t
 // tiles that start at or past n_live (the block's real tiles) are stored as
 // zeros without being gathered: a block's last panel may hold a few tiles
 // (resnet50's 56x56 layers: 196 tiles, the fifth panel of 48 holds 4).
-using WinoInputFn = void (*)(const int32_t* idx, const float* keep, int64_t t_first, int64_t n_live, int64_t n_pad,
-                             const float* x,
-                             int64_t plane, int64_t c0, int64_t c1, int64_t channels, int nr, float* v,
-                             int64_t xi_stride);
+// `tiles` is the list the table was made from (tile t at tiles[t]), `g` its
+// geometry: where the tiles of a vector are neighbours along a row of tiles,
+// AVX-512 loads their patch rows as contiguous stretches instead of
+// gathering them.
+using WinoInputFn = void (*)(const WinoGeometry& g, const WinoTile* tiles, const int32_t* idx, const float* keep,
+                             int64_t t_first, int64_t n_live, int64_t n_pad, const float* x, int64_t plane, int64_t c0,
+                             int64_t c1, int64_t channels, int nr, float* v, int64_t xi_stride);
 
 // Output epilogue: bias [out_c] or null, residual (like y) or null, then act.
 struct WinoEpilogue {

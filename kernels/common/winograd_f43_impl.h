@@ -50,13 +50,170 @@ inline void wino_at(const VecF m[6], VecF o[4]) {
   o[3] = fmadd(VecF::set1(8.f), e, b) + m[5];
 }
 
+// Lanes [lane0, lane1) of a vector of tiles that are neighbours in one row of
+// tiles: lane l is the tile at (oy, ox + 4 (l - lane0)), so output row r of
+// these tiles is one contiguous run of the output row oy + r * dil_h, and
+// row i of their input patches one of input row iy + i * dil_h.
+struct TileRun {
+  int32_t lane0, lane1, oy, ox;
+};
+// Runs per vector of tiles that the row-wise store takes: AVX-512's 16 tiles
+// over rows of 6 or more tiles (resnet50's 56x56 and 28x28 layers: 14 and 7).
+constexpr int kMaxRuns = 4;
+
+// The runs of tiles [0, lanes) (dil_w 1); 0 when they need more than kMaxRuns.
+inline int tile_runs(const WinoTile* tiles, int lanes, TileRun* runs) {
+  int count = 0;
+  for (int l = 0; l < lanes; ++l) {
+    const WinoTile& t = tiles[l];
+    if (count > 0) {
+      TileRun& last = runs[count - 1];
+      if (t.oy == last.oy && t.ox == last.ox + 4 * (l - last.lane0)) {
+        last.lane1 = l + 1;
+        continue;
+      }
+    }
+    if (count == kMaxRuns) return 0;
+    runs[count++] = TileRun{l, l + 1, t.oy, t.ox};
+  }
+  return count;
+}
+
+// V of one vector of tiles from its patches d[i][j]: columns first,
+// t[k][j] = sum_i BT[k][i] d[i][j], then rows; stored at dst + xi * xi_stride.
+inline void transform_patches(const VecF d[6][6], float* dst, int64_t xi_stride) {
+  VecF cols[6][6];
+  for (int j = 0; j < 6; ++j) {
+    VecF dj[6], r[6];
+    for (int i = 0; i < 6; ++i) dj[i] = d[i][j];
+    wino_bt(dj, r);
+    for (int k = 0; k < 6; ++k) cols[k][j] = r[k];
+  }
+  for (int k = 0; k < 6; ++k) {
+    VecF r[6];
+    wino_bt(cols[k], r);
+    for (int l = 0; l < 6; ++l) r[l].store(dst + (k * 6 + l) * xi_stride);
+  }
+}
+
+#if defined(SYNET_VEC_AVX512)
+// Bits [lo, hi) of a 64-bit mask, the bounds clamped to [0, 64].
+inline uint64_t bits_between(int64_t lo, int64_t hi) {
+  lo = std::max<int64_t>(lo, 0);
+  hi = std::min<int64_t>(hi, 64);
+  if (lo >= hi) return 0;
+  const uint64_t below_hi = hi == 64 ? ~uint64_t{0} : (uint64_t{1} << hi) - 1;
+  return below_hi & ~((uint64_t{1} << lo) - 1);
+}
+
+// Row i of the 16 patches of a vector of tiles in runs: d[j] lane l is value
+// (i, j) of lane l's patch, 0 where that lies outside the image or l is in
+// no run. Per run, the patch row's values j < 4 of all its lanes are one
+// stretch of the input row (4 floats a tile), and values 4, 5 the stretch
+// 4 floats on: masked loads of both (a lane's values are 4 l + j of the
+// stretch), then each split 4 ways with two-source permutes. Addresses are
+// formed as integers: a run's stretch may begin before its row (lane0 > 0)
+// or the plane; the masks keep every load inside the row's image columns.
+inline void load_patch_row(const float* plane_x, const WinoGeometry& g, const TileRun* runs, int run_count, int iy_off,
+                           int ix_off, int i, VecF d[6]) {
+  __m512 a[4], b[4];
+  for (int k = 0; k < 4; ++k) a[k] = b[k] = _mm512_setzero_ps();
+  for (int r = 0; r < run_count; ++r) {
+    const TileRun& run = runs[r];
+    const int64_t y = run.oy + iy_off + i * g.dil_h;
+    if (y < 0 || y >= g.in_h) continue;
+    const int64_t col0 = run.ox + ix_off - 4 * run.lane0;  // input column of stretch element 0
+    const uint64_t lanes = bits_between(4 * run.lane0, 4 * run.lane1);
+    const uint64_t ma = lanes & bits_between(-col0, g.in_w - col0);
+    const uint64_t mb = lanes & bits_between(-col0 - 4, g.in_w - col0 - 4);
+    const uintptr_t row = reinterpret_cast<uintptr_t>(plane_x + y * g.in_w);
+    for (int k = 0; k < 4; ++k) {
+      const auto mka = static_cast<__mmask16>(ma >> (16 * k)), mkb = static_cast<__mmask16>(mb >> (16 * k));
+      const intptr_t at = static_cast<intptr_t>((col0 + 16 * k) * static_cast<int64_t>(sizeof(float)));
+      if (mka != 0) a[k] = _mm512_mask_loadu_ps(a[k], mka, reinterpret_cast<const float*>(row + at));
+      if (mkb != 0) b[k] = _mm512_mask_loadu_ps(b[k], mkb, reinterpret_cast<const float*>(row + at + 4 * sizeof(float)));
+    }
+  }
+  alignas(64) static const int32_t kSplit[2][16] = {{0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30},
+                                                    {1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31}};
+  const __m512i even = _mm512_load_si512(kSplit[0]), odd = _mm512_load_si512(kSplit[1]);
+  // Even elements of lanes 0-7 and 8-15 hold values 0 and 2, odd ones 1 and 3.
+  const __m512 e01 = _mm512_permutex2var_ps(a[0], even, a[1]), e23 = _mm512_permutex2var_ps(a[2], even, a[3]);
+  const __m512 o01 = _mm512_permutex2var_ps(a[0], odd, a[1]), o23 = _mm512_permutex2var_ps(a[2], odd, a[3]);
+  d[0].v = _mm512_permutex2var_ps(e01, even, e23);
+  d[2].v = _mm512_permutex2var_ps(e01, odd, e23);
+  d[1].v = _mm512_permutex2var_ps(o01, even, o23);
+  d[3].v = _mm512_permutex2var_ps(o01, odd, o23);
+  const __m512 f01 = _mm512_permutex2var_ps(b[0], even, b[1]), f23 = _mm512_permutex2var_ps(b[2], even, b[3]);
+  const __m512 p01 = _mm512_permutex2var_ps(b[0], odd, b[1]), p23 = _mm512_permutex2var_ps(b[2], odd, b[3]);
+  d[4].v = _mm512_permutex2var_ps(f01, even, f23);
+  d[5].v = _mm512_permutex2var_ps(p01, even, p23);
+}
+
+// wino_input for dil_w 1: vectors of tiles in runs load their patches by
+// rows (load_patch_row), the others gather. 6 x 8 masked loads and 14
+// permutes per channel and vector of 16 tiles instead of 36 gathers.
+void wino_input_runs(const WinoGeometry& g, const WinoTile* tiles, const int32_t* idx, const float* keep,
+                     int64_t t_first, int64_t n_live, int64_t n_pad, const float* x, int64_t plane, int64_t c0,
+                     int64_t c1, int64_t channels, int nr, float* v, int64_t xi_stride) {
+  const VecF half = VecF::set1(0.5f), zero = VecF::zero();
+  constexpr int64_t kChunkVectors = 64;
+  TileRun runs[kChunkVectors][kMaxRuns];
+  int run_counts[kChunkVectors];
+  const int iy_off = n_live > 0 ? tiles[t_first].iy - tiles[t_first].oy : 0;
+  const int ix_off = n_live > 0 ? tiles[t_first].ix - tiles[t_first].ox : 0;
+  for (int64_t v0 = 0; v0 < n_pad; v0 += kChunkVectors * kL) {
+    const int64_t v1 = std::min(n_pad, v0 + kChunkVectors * kL);
+    for (int64_t t0 = v0; t0 < v1 && t0 < n_live; t0 += kL) {
+      const int lanes = static_cast<int>(std::min<int64_t>(n_live - t0, kL));
+      run_counts[(t0 - v0) / kL] = tile_runs(tiles + t_first + t0, lanes, runs[(t0 - v0) / kL]);
+    }
+    for (int64_t c = c0; c < c1; ++c) {
+      const float* src = x + c * plane;
+      for (int64_t t0 = v0; t0 < v1; t0 += kL) {
+        float* dst = v + (t0 / nr) * channels * nr + c * nr + t0 % nr;
+        if (t0 >= n_live) {  // all padding: its transform is zero
+          for (int f = 0; f < kWinoPoints; ++f) zero.store(dst + f * xi_stride);
+          continue;
+        }
+        VecF d[6][6];
+        const int64_t vi = (t0 - v0) / kL;
+        if (run_counts[vi] > 0) {
+          for (int i = 0; i < 6; ++i) load_patch_row(src, g, runs[vi], run_counts[vi], iy_off, ix_off, i, d[i]);
+        } else {
+          const int64_t t = t_first + t0;
+          const int32_t* ti = idx + (t / 16) * (kWinoPoints * 16) + t % 16;
+          const float* tk = keep + (t / 16) * (kWinoPoints * 16) + t % 16;
+          for (int i = 0; i < 6; ++i)
+            for (int j = 0; j < 6; ++j) {
+              const int at = (i * 6 + j) * 16;
+              d[i][j] = select_lt(VecF::load(tk + at), half, zero, gather(src, ti + at));
+            }
+        }
+        transform_patches(d, dst, xi_stride);
+      }
+    }
+  }
+}
+#endif
+
 // Across kL tiles at once: each patch point of kL tiles is one gather from
 // the table (winograd_gather_table), padding lanes zeroed by select, not by
 // multiplying, so a NaN or Inf elsewhere in the plane cannot leak into them;
 // then all arithmetic is vector. Copying the patches value by value into a
 // staging array was a third of resnet50's 56x56 Winograd layers.
-void wino_input(const int32_t* idx, const float* keep, int64_t t_first, int64_t n_live, int64_t n_pad, const float* x,
-                int64_t plane, int64_t c0, int64_t c1, int64_t channels, int nr, float* v, int64_t xi_stride) {
+void wino_input(const WinoGeometry& g, const WinoTile* tiles, const int32_t* idx, const float* keep, int64_t t_first,
+                int64_t n_live, int64_t n_pad, const float* x, int64_t plane, int64_t c0, int64_t c1, int64_t channels,
+                int nr, float* v, int64_t xi_stride) {
+#if defined(SYNET_VEC_AVX512)
+  if (g.dil_w == 1) {
+    wino_input_runs(g, tiles, idx, keep, t_first, n_live, n_pad, x, plane, c0, c1, channels, nr, v, xi_stride);
+    return;
+  }
+#else
+  (void)g;
+  (void)tiles;
+#endif
   const VecF half = VecF::set1(0.5f), zero = VecF::zero();
   for (int64_t c = c0; c < c1; ++c) {
     const float* src = x + c * plane;
@@ -150,34 +307,6 @@ inline void store_tiles(const WinoGeometry& g, const WinoTile* tiles, int lanes,
       }
     }
   }
-}
-
-// Lanes [lane0, lane1) of a vector of tiles that are neighbours in one row of
-// tiles: lane l is the tile at (oy, ox + 4 (l - lane0)), so output row r of
-// these tiles is one contiguous run of the output row oy + r * dil_h.
-struct TileRun {
-  int32_t lane0, lane1, oy, ox;
-};
-// Runs per vector of tiles that the row-wise store takes: AVX-512's 16 tiles
-// over rows of 6 or more tiles (resnet50's 56x56 and 28x28 layers: 14 and 7).
-constexpr int kMaxRuns = 4;
-
-// The runs of tiles [0, lanes) (dil_w 1); 0 when they need more than kMaxRuns.
-inline int tile_runs(const WinoTile* tiles, int lanes, TileRun* runs) {
-  int count = 0;
-  for (int l = 0; l < lanes; ++l) {
-    const WinoTile& t = tiles[l];
-    if (count > 0) {
-      TileRun& last = runs[count - 1];
-      if (t.oy == last.oy && t.ox == last.ox + 4 * (l - last.lane0)) {
-        last.lane1 = l + 1;
-        continue;
-      }
-    }
-    if (count == kMaxRuns) return 0;
-    runs[count++] = TileRun{l, l + 1, t.oy, t.ox};
-  }
-  return count;
 }
 
 // Stores out (output_values) row by row: output row r's four vectors

@@ -32,6 +32,19 @@ constexpr int64_t kStemMaxInputChannels = 4;
 constexpr int64_t kStemMaxTaps = 256;
 bool conv_stem_applies(const ConvParams& p, IsaLevel isa);
 
+// The stride between the frequencies of a Winograd kernel's V or M scratch
+// (one frequency `floats` long): whole cache lines, and an odd number of
+// them. The transforms store (load) all frequencies of a vector of tiles one
+// after another; at a whole multiple of 4 KB apart -- in_c x nb is 3072
+// floats for 64 channels and 48 tiles, and a multiple of 1024 for any
+// channel count that is a multiple of 64 -- the 36 (F(2x2): 16) lines all
+// fell into one L1 set of 12 ways. resnet50's 64-channel 3x3 at 56x56 alone:
+// 0.56 -> 0.39 ms on 2 threads, 0.83 -> 0.71 on one.
+inline int64_t winograd_frequency_stride(int64_t floats) {
+  const int64_t lines = (floats + 15) / 16;
+  return (lines % 2 == 0 ? lines + 1 : lines) * 16;
+}
+
 // 4x4 output tiles of a Winograd F(4x4,3x3) plan over all dilation phases.
 int64_t winograd_tile_count(const ConvParams& p);
 

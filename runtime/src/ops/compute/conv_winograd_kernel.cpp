@@ -105,13 +105,13 @@ class ConvWinogradKernel final : public Kernel {
     WinoEpilogue ep;
   };
 
-  // V (36 x in_c x nb) then M (36 x out_c x nb), rounded to whole cache lines
-  // so that by-tiles slots of different threads never share one.
-  size_t block_floats() const {
-    return static_cast<size_t>(round_up(kWinoPoints * sched_.nb * (p_.in_c + p_.out_c), 16));
-  }
-  int64_t v_stride() const { return p_.in_c * sched_.nb; }   // one frequency's packed B
-  int64_t m_stride() const { return p_.out_c * sched_.nb; }  // one frequency's [out_c][nb] result
+  // V (36 frequencies of in_c x nb) then M (36 of out_c x nb), in whole
+  // cache lines so that by-tiles slots of different threads never share one.
+  size_t block_floats() const { return static_cast<size_t>(kWinoPoints * (v_stride() + m_stride())); }
+  // One frequency's packed B in V, and its [out_c][nb] result in M, an odd
+  // number of cache lines apart (winograd_frequency_stride).
+  int64_t v_stride() const { return winograd_frequency_stride(p_.in_c * sched_.nb); }
+  int64_t m_stride() const { return winograd_frequency_stride(p_.out_c * sched_.nb); }
   WinoGeometry geometry() const {
     return WinoGeometry{p_.in_h, p_.in_w, p_.out_h, p_.out_w, p_.dilation_h, p_.dilation_w};
   }
@@ -138,7 +138,7 @@ class ConvWinogradKernel final : public Kernel {
       const int64_t n = std::min(sched_.nb, total - t0);
       const int64_t q_count = (n + nr - 1) / nr;
       parallel_for(pool, p_.in_c, [&](int64_t c0, int64_t c1) {
-        tr_.input(gather_idx_.data(), gather_keep_.data(), t0, n, q_count * nr, img.x, p_.in_h * p_.in_w, c0, c1,
+        tr_.input(geo, tiles_.data(), gather_idx_.data(), gather_keep_.data(), t0, n, q_count * nr, img.x, p_.in_h * p_.in_w, c0, c1,
                   p_.in_c, nr, v, v_stride());
       });
       parallel_for(pool, kWinoPoints, [&](int64_t f0, int64_t f1) { gemms(v, m, f0, f1, q_count, 0, m_panels()); });
@@ -166,7 +166,7 @@ class ConvWinogradKernel final : public Kernel {
         float* m = v + kWinoPoints * v_stride();
         auto block = [&](int64_t q, int64_t q_count, int64_t p0, int64_t p1) {
           const int64_t t0 = q * nr, n = std::min(q_count * nr, total - t0);
-          tr_.input(gather_idx_.data(), gather_keep_.data(), t0, n, q_count * nr, img.x, p_.in_h * p_.in_w, 0,
+          tr_.input(geo, tiles_.data(), gather_idx_.data(), gather_keep_.data(), t0, n, q_count * nr, img.x, p_.in_h * p_.in_w, 0,
                     p_.in_c, p_.in_c, nr, v, v_stride());
           gemms(v, m, 0, kWinoPoints, q_count, p0, p1);
           tr_.output(geo, tiles_.data() + t0, n, m, sched_.nb, m_stride(), p0 * plan_.uk.mr,

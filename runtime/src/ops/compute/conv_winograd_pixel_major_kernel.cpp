@@ -76,8 +76,8 @@ class ConvWinogradPixelMajorKernel final : public Kernel {
     float* yt = m + round16(m_floats());
     const WinoGeometry geo{p_.in_h, p_.in_w, p_.out_h, p_.out_w, p_.dilation_h, p_.dilation_w};
     const int64_t n = static_cast<int64_t>(tiles_.size());
-    const int64_t v_stride = p_.in_c * tiles_pad_;  // one frequency's V: [in_c][tiles_pad]
-    const int64_t m_stride = n * p_.out_c;          // one frequency's M^T: [tiles][out_c]
+    const int64_t v_stride = this->v_stride();  // one frequency's V: [in_c][tiles_pad]
+    const int64_t m_stride = this->m_stride();  // one frequency's M^T: [tiles][out_c]
     const size_t a_stride = plan_.packed_a_floats(), u_stride = plan_.packed_b_floats();
     const int64_t m_panels = (n + plan_.uk.mr - 1) / plan_.uk.mr, n_panels = (p_.out_c + plan_.uk.nr - 1) / plan_.uk.nr;
     const int64_t pixels = p_.out_h * p_.out_w;
@@ -111,9 +111,12 @@ class ConvWinogradPixelMajorKernel final : public Kernel {
   }
 
  private:
-  size_t v_floats() const { return static_cast<size_t>(kWino23Points * p_.in_c * tiles_pad_); }
+  // Frequencies an odd number of cache lines apart (winograd_frequency_stride).
+  int64_t v_stride() const { return winograd_frequency_stride(p_.in_c * tiles_pad_); }
+  int64_t m_stride() const { return winograd_frequency_stride(static_cast<int64_t>(tiles_.size()) * p_.out_c); }
+  size_t v_floats() const { return static_cast<size_t>(kWino23Points * v_stride()); }
   size_t a_floats() const { return static_cast<size_t>(kWino23Points) * plan_.packed_a_floats(); }
-  size_t m_floats() const { return static_cast<size_t>(kWino23Points) * tiles_.size() * static_cast<size_t>(p_.out_c); }
+  size_t m_floats() const { return static_cast<size_t>(kWino23Points * m_stride()); }
   size_t yt_floats() const { return static_cast<size_t>(p_.out_h * p_.out_w * p_.out_c); }
 
   ConvParams p_;
