@@ -32,15 +32,16 @@ constexpr int64_t kStemMaxInputChannels = 4;
 constexpr int64_t kStemMaxTaps = 256;
 bool conv_stem_applies(const ConvParams& p, IsaLevel isa);
 
-// The stride between the frequencies of a Winograd kernel's V or M scratch
-// (one frequency `floats` long): whole cache lines, and an odd number of
-// them. The transforms store (load) all frequencies of a vector of tiles one
-// after another; at a whole multiple of 4 KB apart -- in_c x nb is 3072
-// floats for 64 channels and 48 tiles, and a multiple of 1024 for any
-// channel count that is a multiple of 64 -- the 36 (F(2x2): 16) lines all
-// fell into one L1 set of 12 ways. resnet50's 64-channel 3x3 at 56x56 alone:
-// 0.56 -> 0.39 ms on 2 threads, 0.83 -> 0.71 on one.
-inline int64_t winograd_frequency_stride(int64_t floats) {
+// A row stride for scratch matrices whose rows are read or written a few at
+// a time across many rows: `floats` rounded up to whole cache lines, and to
+// an odd number of them. At a whole multiple of 4 KB, rows fall into one L1
+// set of 12 ways. Winograd's V and M hold 36 (F(2x2): 16) frequencies of
+// in_c x nb floats -- 3072 for 64 channels and 48 tiles, a multiple of 1024
+// for any channel count that is a multiple of 64 -- and the transforms store
+// (load) all 36 of a vector of tiles one after another: resnet50's
+// 64-channel 3x3 at 56x56 alone went 0.56 -> 0.39 ms on 2 threads (0.83 ->
+// 0.71 on one), lort's PSP bottleneck 54 -> 48 ms.
+inline int64_t odd_cache_line_stride(int64_t floats) {
   const int64_t lines = (floats + 15) / 16;
   return (lines % 2 == 0 ? lines + 1 : lines) * 16;
 }

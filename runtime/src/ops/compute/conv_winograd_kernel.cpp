@@ -109,9 +109,9 @@ class ConvWinogradKernel final : public Kernel {
   // cache lines so that by-tiles slots of different threads never share one.
   size_t block_floats() const { return static_cast<size_t>(kWinoPoints * (v_stride() + m_stride())); }
   // One frequency's packed B in V, and its [out_c][nb] result in M, an odd
-  // number of cache lines apart (winograd_frequency_stride).
-  int64_t v_stride() const { return winograd_frequency_stride(p_.in_c * sched_.nb); }
-  int64_t m_stride() const { return winograd_frequency_stride(p_.out_c * sched_.nb); }
+  // number of cache lines apart (odd_cache_line_stride).
+  int64_t v_stride() const { return odd_cache_line_stride(p_.in_c * sched_.nb); }
+  int64_t m_stride() const { return odd_cache_line_stride(p_.out_c * sched_.nb); }
   WinoGeometry geometry() const {
     return WinoGeometry{p_.in_h, p_.in_w, p_.out_h, p_.out_w, p_.dilation_h, p_.dilation_w};
   }

@@ -111,9 +111,9 @@ class ConvWinogradPixelMajorKernel final : public Kernel {
   }
 
  private:
-  // Frequencies an odd number of cache lines apart (winograd_frequency_stride).
-  int64_t v_stride() const { return winograd_frequency_stride(p_.in_c * tiles_pad_); }
-  int64_t m_stride() const { return winograd_frequency_stride(static_cast<int64_t>(tiles_.size()) * p_.out_c); }
+  // Frequencies an odd number of cache lines apart (odd_cache_line_stride).
+  int64_t v_stride() const { return odd_cache_line_stride(p_.in_c * tiles_pad_); }
+  int64_t m_stride() const { return odd_cache_line_stride(static_cast<int64_t>(tiles_.size()) * p_.out_c); }
   size_t v_floats() const { return static_cast<size_t>(kWino23Points * v_stride()); }
   size_t a_floats() const { return static_cast<size_t>(kWino23Points) * plan_.packed_a_floats(); }
   size_t m_floats() const { return static_cast<size_t>(kWino23Points * m_stride()); }
