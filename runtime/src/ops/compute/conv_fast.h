@@ -40,7 +40,8 @@ bool conv_stem_applies(const ConvParams& p, IsaLevel isa);
 // for any channel count that is a multiple of 64 -- and the transforms store
 // (load) all 36 of a vector of tiles one after another: resnet50's
 // 64-channel 3x3 at 56x56 alone went 0.56 -> 0.39 ms on 2 threads (0.83 ->
-// 0.71 on one), lort's PSP bottleneck 54 -> 48 ms.
+// 0.71 on one), lort's PSP bottleneck 54 -> 48 ms. The pixel-major kernel's
+// Y^T ([pixels][out_c], 4 or 8 KB rows at 1024 or 2048 channels) likewise.
 inline int64_t odd_cache_line_stride(int64_t floats) {
   const int64_t lines = (floats + 15) / 16;
   return (lines % 2 == 0 ? lines + 1 : lines) * 16;

@@ -83,6 +83,7 @@ class ConvPixelMajorKernel final : public Kernel {
     const int64_t cin_g = p_.in_c / p_.group, cout_g = p_.out_c / p_.group;
     const int64_t k = plan_.k;
     const size_t b_floats = plan_.packed_b_floats();
+    const int64_t ld_yt = yt_stride();
     for (int64_t b = 0; b < p_.batch; ++b) {
       for (int64_t g = 0; g < p_.group; ++g) {
         const float* xg = x + (b * p_.in_c + g * cin_g) * in_plane;
@@ -112,9 +113,9 @@ class ConvPixelMajorKernel final : public Kernel {
         parallel_for(a.pool, shares, [&](int64_t s0, int64_t s1) {
           for (int64_t s = s0; s < s1; ++s) {
             const int64_t q0 = n_panels * s / shares, q1 = n_panels * (s + 1) / shares;
-            sgemm_run_range(plan_, at, wt, yt, cout_g, ep, nullptr, 0, m_panels, q0, q1);
+            sgemm_run_range(plan_, at, wt, yt, ld_yt, ep, nullptr, 0, m_panels, q0, q1);
             // Elementwise after the transpose, so any channel range gives the same bits.
-            ops_->transpose_act(yt, cout_g, pixels, res, yg, pixels, act, p_.clip_min, p_.clip_max,
+            ops_->transpose_act(yt, ld_yt, pixels, res, yg, pixels, act, p_.clip_min, p_.clip_max,
                                 q0 * plan_.uk.nr, std::min(cout_g, q1 * plan_.uk.nr));
           }
         });
@@ -125,7 +126,11 @@ class ConvPixelMajorKernel final : public Kernel {
 
  private:
   size_t cols_floats() const { return in_place_ ? 0 : plan_.packed_a_floats(); }
-  size_t yt_floats() const { return static_cast<size_t>(plan_.m * plan_.n); }
+  // Yᵀ's rows (pixels) an odd number of cache lines apart: transpose_act
+  // reads 16 of them at a time and the GEMM's tiles store 8 or 12, which at
+  // 1024 or 2048 output channels (4 or 8 KB) all fell into one L1 set.
+  int64_t yt_stride() const { return odd_cache_line_stride(plan_.n); }
+  size_t yt_floats() const { return static_cast<size_t>(plan_.m * yt_stride()); }
 
   ConvParams p_;
   SgemmPlan plan_;
