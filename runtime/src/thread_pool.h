@@ -1,14 +1,22 @@
 // Fixed worker pool owned by a Session: threads are created once and reused by
-// every run(). parallel_for splits [0, n) into one contiguous chunk per pool
-// thread, fixed by index (chunk t of T is [n*t/T, n*(t+1)/T)), so the
-// partition never depends on scheduling: kernels that write disjoint outputs
-// are bit-identical for any thread count. parallel_for never allocates.
+// every run(). parallel_for never allocates.
 //
-// Chunks are claimed, not assigned: the caller and the workers each take
-// the next unclaimed chunk until none is left. A worker that the OS has not
-// scheduled yet (asleep, or its core busy with another process) then costs
-// the run that worker's chunk done by someone else, not a wait of a whole
-// scheduler time slice -- the tail latency of a frame on a loaded board.
+// parallel_for(n, fn) with n up to the thread count runs one chunk per
+// thread, chunk t of T being [n*t/T, n*(t+1)/T); the kernels that split
+// their own work into per-thread shares call it so. Chunks are claimed, not
+// assigned: the caller and the workers each take the next unclaimed chunk
+// until none is left, so a worker the OS has not scheduled yet (asleep, or
+// its core busy with another process) costs the run that worker's chunk
+// done by someone else, not a wait of a whole scheduler time slice.
+//
+// With more items than threads, [0, n) is cut into min(n, 8 T) pieces
+// [n*p/P, n*(p+1)/P) and each thread takes the pieces of its own run of
+// P / T from the front, then the others' from the back
+// (parallel_for_stealing): locality as with one chunk each while the
+// threads keep pace, and the tail of a slow thread's share done by a fast
+// one when they do not. The pieces depend only on n and T, never on who
+// runs them, so kernels that write disjoint outputs stay bit-identical for
+// any thread count and from run to run.
 //
 // Hand-off is a bounded spin, then a condition variable: a worker that has
 // just finished a chunk polls for the next job for up to kSpinMicros before
@@ -25,6 +33,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -43,17 +52,39 @@ class ThreadPool {
 
   int num_threads() const { return num_threads_; }
 
+
   static constexpr int64_t kSpinMicros = 500;
 
-  // Calls fn(begin, end) over disjoint chunks covering [0, n). Chunk t of T is
-  // [n*t/T, n*(t+1)/T). Runs inline when n is small or the pool has one thread.
-  // Not reentrant: a kernel must not call parallel_for from inside fn.
+  // Calls fn(begin, end) over disjoint ranges covering [0, n): one chunk per
+  // thread when n <= T, else pieces as above. Runs inline when n is 1 or the
+  // pool has one thread. Not reentrant: a kernel must not call parallel_for
+  // from inside fn.
+  static constexpr int64_t kPiecesPerThread = 8;
   void parallel_for(int64_t n, FunctionRef<void(int64_t, int64_t)> fn);
 
+  // Calls fn(item, thread) once for each item of [0, n), n <= kMaxItems.
+  // Thread t (0: the caller, t: worker t) owns the items [n*t/T, n*(t+1)/T)
+  // and takes them from the front; when its own are done it takes items
+  // from the back of the others'. `thread` is the executing thread's index,
+  // unique among the calls running at once (for per-thread scratch). On
+  // this VM one vCPU runs 4-18 % slower than the other under the same work,
+  // and a board's cores are shared with other processes: equal static
+  // shares then end on the slower thread, here the faster one takes over
+  // the tail a piece at a time. The split of the items, not of the work
+  // inside one, changes; kernels whose items write disjoint outputs get the
+  // same bits whoever runs them. Not reentrant, like parallel_for.
+  static constexpr int64_t kMaxItems = 0xFFFF;
+  void parallel_for_stealing(int64_t n, FunctionRef<void(int64_t, int)> fn);
+
  private:
-  void worker_loop();
+  void worker_loop(int self);
   // Claims and runs chunks of job `gen` until none is left.
   void run_chunks(uint32_t gen);
+  // Runs job `gen`'s items: thread `self`'s own from the front, then the
+  // others' from the back.
+  void run_items(uint32_t gen, int self);
+  // Counts one finished chunk or item; wakes the caller after the last.
+  void finish_one();
 
   int num_threads_;
   std::vector<std::thread> workers_;
@@ -63,12 +94,22 @@ class ThreadPool {
   // Written by the caller before the job is published in state_ (release),
   // read by a worker only after it has claimed a chunk of that job (acquire).
   FunctionRef<void(int64_t, int64_t)>* job_ = nullptr;
+  FunctionRef<void(int64_t, int)>* item_job_ = nullptr;  // parallel_for_stealing's fn
   int64_t job_n_ = 0;
+  int64_t job_parts_ = 0;  // chunks or items in the job, finished_'s target
+  // Per thread, for a parallel_for_stealing job: (gen << 32) | (front << 16)
+  // | back, its items still unclaimed being [front, back). The generation
+  // makes a claim by a thread still running an older job fail. One cache
+  // line each: the owner updates its word once per item.
+  struct alignas(64) ItemRange {
+    std::atomic<uint64_t> word{0};
+  };
+  std::unique_ptr<ItemRange[]> ranges_;
   // (job generation << 32) | next unclaimed chunk. One word, so that a worker
   // that wakes late, holding an old generation, can never claim a chunk of a
   // newer job (the compare-and-swap fails on the generation).
   std::atomic<uint64_t> state_{0};
-  std::atomic<int> finished_{0};  // chunks of the current job done
+  std::atomic<int> finished_{0};  // chunks or items of the current job done
   bool stop_ = false;  // guarded by mu_
 };
 
@@ -79,6 +120,16 @@ inline void parallel_for(ThreadPool* pool, int64_t n, FunctionRef<void(int64_t, 
     return;
   }
   pool->parallel_for(n, fn);
+}
+
+// Helper for kernels: parallel_for_stealing on `pool` if it has threads,
+// else every item inline as thread 0.
+inline void parallel_for_stealing(ThreadPool* pool, int64_t n, FunctionRef<void(int64_t, int)> fn) {
+  if (pool == nullptr || pool->num_threads() <= 1 || n <= 1) {
+    for (int64_t i = 0; i < n; ++i) fn(i, 0);
+    return;
+  }
+  pool->parallel_for_stealing(n, fn);
 }
 
 }  // namespace synet
