@@ -107,12 +107,22 @@ void pool_rows_t(const PoolParams& p, const float* x, float* y, int64_t r0, int6
     for (; ow < lo; ++ow) yr[ow] = pool_one<kMax>(p, xp, h0, ow * sw - p.pad_left);
     auto vector_at = [&](int64_t o) {
       VecF acc = kMax ? VecF::set1(-INFINITY) : VecF::zero();
+      // Max: each window row reduced on its own, starting from its first
+      // tap, then the rows: the rows' steps are independent, so a 3x3
+      // window is 2 + 2 dependent compare-and-max steps instead of one
+      // chain of 9 (resnet50's MaxPool ran 2.1-2.8x ORT's). Max with NaN
+      // propagation gives the same value in any order; an average's sum
+      // keeps its order.
       for (int64_t kh = kh_lo; kh < kh_hi; ++kh) {
         const float* row = xp + (h0 + kh * p.dilation_h) * p.in_w + o * sw - p.pad_left;
-        for (int64_t kw = 0; kw < p.kernel_w; ++kw) {
-          const VecF v = load_cols<kStride>(row + kw * p.dilation_w, sw);
-          acc = kMax ? vmax_nan(acc, v) : acc + v;
+        if (kMax) {
+          VecF row_max = load_cols<kStride>(row, sw);
+          for (int64_t kw = 1; kw < p.kernel_w; ++kw)
+            row_max = vmax_nan(row_max, load_cols<kStride>(row + kw * p.dilation_w, sw));
+          acc = kh == kh_lo ? row_max : vmax_nan(acc, row_max);
+          continue;
         }
+        for (int64_t kw = 0; kw < p.kernel_w; ++kw) acc = acc + load_cols<kStride>(row + kw * p.dilation_w, sw);
       }
       if (!kMax) acc = count > 0 ? acc / countv : VecF::zero();
       acc.store(yr + o);
