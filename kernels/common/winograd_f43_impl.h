@@ -150,100 +150,74 @@ inline void load_patch_row(const float* plane_x, const WinoGeometry& g, const Ti
   d[5].v = _mm512_permutex2var_ps(p01, even, p23);
 }
 
-// wino_input for dil_w 1: vectors of tiles in runs load their patches by
-// rows (load_patch_row), the others gather. 6 x 8 masked loads and 14
-// permutes per channel and vector of 16 tiles instead of 36 gathers.
-void wino_input_runs(const WinoGeometry& g, const WinoTile* tiles, const int32_t* idx, const float* keep,
-                     int64_t t_first, int64_t n_live, int64_t n_pad, const float* x, int64_t plane, int64_t c0,
-                     int64_t c1, int64_t channels, int nr, float* v, int64_t xi_stride) {
+#endif
+
+// Vector t (a tile index of the gather table) of patches: each patch point
+// of kL tiles is one gather from the table (winograd_gather_table), padding
+// lanes zeroed by select, not by multiplying, so a NaN or Inf elsewhere in
+// the plane cannot leak into them. Copying the patches value by value into
+// a staging array was a third of resnet50's 56x56 Winograd layers.
+inline void gather_patches(const int32_t* idx, const float* keep, int64_t t, const float* src, VecF d[6][6]) {
   const VecF half = VecF::set1(0.5f), zero = VecF::zero();
+  const int32_t* ti = idx + (t / 16) * (kWinoPoints * 16) + t % 16;
+  const float* tk = keep + (t / 16) * (kWinoPoints * 16) + t % 16;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) {
+      const int at = (i * 6 + j) * 16;
+      d[i][j] = select_lt(VecF::load(tk + at), half, zero, gather(src, ti + at));
+    }
+}
+
+// Across kL tiles at once, all arithmetic vector. On AVX-512 (dil_w 1) the
+// vectors of tiles in runs load their patches by rows (load_patch_row): 6 x
+// 8 masked loads and 14 permutes per channel and vector of 16 tiles instead
+// of 36 gathers; the others, and every vector on the other sets, gather.
+void wino_input(const WinoGeometry& g, const WinoTile* tiles, const int32_t* idx, const float* keep, int64_t t_first,
+                int64_t n_live, int64_t n_pad, const float* x, int64_t plane, int64_t c0, int64_t c1, int64_t channels,
+                int nr, float* v, int64_t xi_stride) {
+  const VecF zero = VecF::zero();
+  // The runs of each vector, found once for all channels, in chunks of
+  // vectors whose runs fit on the stack; 0 runs: gathered.
   constexpr int64_t kChunkVectors = 64;
+#if defined(SYNET_VEC_AVX512)
   TileRun runs[kChunkVectors][kMaxRuns];
   int run_counts[kChunkVectors];
   const int iy_off = n_live > 0 ? tiles[t_first].iy - tiles[t_first].oy : 0;
   const int ix_off = n_live > 0 ? tiles[t_first].ix - tiles[t_first].ox : 0;
+#endif
   for (int64_t v0 = 0; v0 < n_pad; v0 += kChunkVectors * kL) {
     const int64_t v1 = std::min(n_pad, v0 + kChunkVectors * kL);
+#if defined(SYNET_VEC_AVX512)
     for (int64_t t0 = v0; t0 < v1 && t0 < n_live; t0 += kL) {
       const int lanes = static_cast<int>(std::min<int64_t>(n_live - t0, kL));
-      run_counts[(t0 - v0) / kL] = tile_runs(tiles + t_first + t0, lanes, runs[(t0 - v0) / kL]);
+      const int64_t vi = (t0 - v0) / kL;
+      run_counts[vi] = g.dil_w == 1 ? tile_runs(tiles + t_first + t0, lanes, runs[vi]) : 0;
     }
+#else
+    (void)g;
+    (void)tiles;
+#endif
     for (int64_t c = c0; c < c1; ++c) {
       const float* src = x + c * plane;
       for (int64_t t0 = v0; t0 < v1; t0 += kL) {
         float* dst = v + (t0 / nr) * channels * nr + c * nr + t0 % nr;
-        if (t0 >= n_live) {  // all padding: its transform is zero
+        if (t0 >= n_live) {
+          // No live tile in these lanes: the transform of an all-padding
+          // patch is zero, so store that without gathering it.
           for (int f = 0; f < kWinoPoints; ++f) zero.store(dst + f * xi_stride);
           continue;
         }
         VecF d[6][6];
+#if defined(SYNET_VEC_AVX512)
         const int64_t vi = (t0 - v0) / kL;
         if (run_counts[vi] > 0) {
           for (int i = 0; i < 6; ++i) load_patch_row(src, g, runs[vi], run_counts[vi], iy_off, ix_off, i, d[i]);
-        } else {
-          const int64_t t = t_first + t0;
-          const int32_t* ti = idx + (t / 16) * (kWinoPoints * 16) + t % 16;
-          const float* tk = keep + (t / 16) * (kWinoPoints * 16) + t % 16;
-          for (int i = 0; i < 6; ++i)
-            for (int j = 0; j < 6; ++j) {
-              const int at = (i * 6 + j) * 16;
-              d[i][j] = select_lt(VecF::load(tk + at), half, zero, gather(src, ti + at));
-            }
+          transform_patches(d, dst, xi_stride);
+          continue;
         }
+#endif
+        gather_patches(idx, keep, t_first + t0, src, d);
         transform_patches(d, dst, xi_stride);
-      }
-    }
-  }
-}
-#endif
-
-// Across kL tiles at once: each patch point of kL tiles is one gather from
-// the table (winograd_gather_table), padding lanes zeroed by select, not by
-// multiplying, so a NaN or Inf elsewhere in the plane cannot leak into them;
-// then all arithmetic is vector. Copying the patches value by value into a
-// staging array was a third of resnet50's 56x56 Winograd layers.
-void wino_input(const WinoGeometry& g, const WinoTile* tiles, const int32_t* idx, const float* keep, int64_t t_first,
-                int64_t n_live, int64_t n_pad, const float* x, int64_t plane, int64_t c0, int64_t c1, int64_t channels,
-                int nr, float* v, int64_t xi_stride) {
-#if defined(SYNET_VEC_AVX512)
-  if (g.dil_w == 1) {
-    wino_input_runs(g, tiles, idx, keep, t_first, n_live, n_pad, x, plane, c0, c1, channels, nr, v, xi_stride);
-    return;
-  }
-#else
-  (void)g;
-  (void)tiles;
-#endif
-  const VecF half = VecF::set1(0.5f), zero = VecF::zero();
-  for (int64_t c = c0; c < c1; ++c) {
-    const float* src = x + c * plane;
-    for (int64_t t0 = 0; t0 < n_pad; t0 += kL) {
-      if (t0 >= n_live) {
-        // No live tile in these lanes: the transform of an all-padding
-        // patch is zero, so store that without gathering it.
-        float* dst = v + (t0 / nr) * channels * nr + c * nr + t0 % nr;
-        for (int f = 0; f < kWinoPoints; ++f) zero.store(dst + f * xi_stride);
-        continue;
-      }
-      const int64_t t = t_first + t0;
-      const int32_t* ti = idx + (t / 16) * (kWinoPoints * 16) + t % 16;
-      const float* tk = keep + (t / 16) * (kWinoPoints * 16) + t % 16;
-      // Columns first: t[k][j] = sum_i BT[k][i] d[i][j].
-      VecF cols[6][6];
-      for (int j = 0; j < 6; ++j) {
-        VecF d[6], r[6];
-        for (int i = 0; i < 6; ++i) {
-          const int at = (i * 6 + j) * 16;
-          d[i] = select_lt(VecF::load(tk + at), half, zero, gather(src, ti + at));
-        }
-        wino_bt(d, r);
-        for (int k = 0; k < 6; ++k) cols[k][j] = r[k];
-      }
-      float* dst = v + (t0 / nr) * channels * nr + c * nr + t0 % nr;
-      for (int k = 0; k < 6; ++k) {
-        VecF r[6];
-        wino_bt(cols[k], r);
-        for (int l = 0; l < 6; ++l) r[l].store(dst + (k * 6 + l) * xi_stride);
       }
     }
   }
