@@ -453,42 +453,38 @@ void run_all(const SgemmPlan& plan, const SgemmOperand& a, const SgemmOperand& b
   // The tiles in pieces (8 a thread) that a thread finished with its own
   // takes from the back of another's (ThreadPool::parallel_for_stealing): on
   // this VM one vCPU runs 4-18 % slower than the other, and equal shares
-  // waited for it. Only where a piece re-packs nothing another piece of the
-  // same thread packs too: N pieces need A packed at load or read in place (raw A
-  // is packed per call: the linear layers', all of it per N range), M
-  // pieces need B packed at load.
+  // waited for it. 8 only where a piece re-packs nothing another piece of
+  // the same thread packs too: N pieces need A packed at load or read in
+  // place (raw A is packed per call: the linear layers', all of it per N
+  // range), M pieces need B packed at load; otherwise, on one thread, or
+  // with a pool wider than the plan's scratch slots, one a thread.
   const bool pieces_repack = split_n ? !(a.packed || a.in_place) : !b.packed;
-  if (pool != nullptr && t_count > 1 && pool_threads == t_count && !pieces_repack) {
-    const int64_t units = split_n ? m_panels * n_panels : m_panels;
-    const int64_t pieces = std::min<int64_t>({units, t_count * ThreadPool::kPiecesPerThread, ThreadPool::kMaxItems});
-    parallel_for_stealing(pool, pieces, [&](int64_t piece, int thread) {
-      float* s = base != nullptr ? base + static_cast<size_t>(thread) * slot : nullptr;
-      if (!split_n) {
-        compute_range(plan, a, b, target, ep, s, m_panels * piece / pieces, m_panels * (piece + 1) / pieces, 0,
-                      n_panels);
-      } else if (n_panels >= pieces) {
-        compute_range(plan, a, b, target, ep, s, 0, m_panels, n_panels * piece / pieces,
-                      n_panels * (piece + 1) / pieces);
-      } else {
-        for_each_share_rect(m_panels, n_panels, piece, pieces, [&](int64_t p0, int64_t p1, int64_t q0, int64_t q1) {
-          compute_range(plan, a, b, target, ep, s, p0, p1, q0, q1);
-        });
-      }
-    });
+  const bool by_thread = pool_threads == t_count;
+  const int64_t units = split_n ? m_panels * n_panels : m_panels;
+  const int64_t per_thread = t_count > 1 && by_thread && !pieces_repack ? ThreadPool::kPiecesPerThread : 1;
+  const int64_t pieces = std::min<int64_t>({units, t_count * per_thread, ThreadPool::kMaxItems});
+  auto run_piece = [&](int64_t piece, float* s) {
+    if (!split_n) {
+      compute_range(plan, a, b, target, ep, s, m_panels * piece / pieces, m_panels * (piece + 1) / pieces, 0,
+                    n_panels);
+    } else if (pieces > t_count && n_panels >= pieces) {
+      // Whole N panels when there are enough: no panel's B packed twice.
+      compute_range(plan, a, b, target, ep, s, 0, m_panels, n_panels * piece / pieces, n_panels * (piece + 1) / pieces);
+    } else {
+      for_each_share_rect(m_panels, n_panels, piece, pieces, [&](int64_t p0, int64_t p1, int64_t q0, int64_t q1) {
+        compute_range(plan, a, b, target, ep, s, p0, p1, q0, q1);
+      });
+    }
+  };
+  auto slot_of = [&](int64_t i) { return base != nullptr ? base + static_cast<size_t>(i) * slot : nullptr; };
+  if (by_thread) {
+    // Scratch by executing thread (pool threads = the plan's slots).
+    parallel_for_stealing(pool, pieces, [&](int64_t piece, int thread) { run_piece(piece, slot_of(thread)); });
     return;
   }
-  parallel_for(pool, t_count, [&](int64_t begin, int64_t end) {
-    for (int64_t t = begin; t < end; ++t) {
-      float* s = base != nullptr ? base + static_cast<size_t>(t) * slot : nullptr;
-      if (split_n) {
-        for_each_share_rect(m_panels, n_panels, t, t_count, [&](int64_t p0, int64_t p1, int64_t q0, int64_t q1) {
-          compute_range(plan, a, b, target, ep, s, p0, p1, q0, q1);
-        });
-      } else {
-        compute_range(plan, a, b, target, ep, s, m_panels * t / t_count, m_panels * (t + 1) / t_count, 0,
-                      n_panels);
-      }
-    }
+  // A pool wider than the plan: one piece per slot.
+  parallel_for(pool, pieces, [&](int64_t begin, int64_t end) {
+    for (int64_t piece = begin; piece < end; ++piece) run_piece(piece, slot_of(piece));
   });
 }
 
