@@ -20,8 +20,9 @@
 
 namespace synet {
 
-// Readable parameters in gtest/ctest listings ("avx512", not raw bytes).
-static void PrintTo(IsaLevel isa, std::ostream* os) { *os << isa_name(isa); }
+// Readable parameters in gtest/ctest listings ("avx512", not raw bytes);
+// inline, so a test file with no parameterized test can include this too.
+inline void PrintTo(IsaLevel isa, std::ostream* os) { *os << isa_name(isa); }
 
 namespace test {
 

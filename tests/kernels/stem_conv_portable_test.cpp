@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/stem_conv.h"
+#include "kernel_test_util.h"
 #include "ops/compute/conv_fast.h"
 #include "platform/cpu_features.h"
 #include "ref/conv_ref.h"
@@ -20,12 +21,7 @@
 namespace synet {
 namespace {
 
-std::vector<float> randv(size_t n, std::mt19937& rng) {
-  std::uniform_real_distribution<float> d(-1.f, 1.f);
-  std::vector<float> v(n);
-  for (float& x : v) x = d(rng);
-  return v;
-}
+using namespace test;  // NOLINT(google-build-using-namespace)
 
 struct StemCase {
   int64_t c, h, w, oc, k, stride, dil, pad_t, pad_l, pad_b, pad_r;
@@ -71,12 +67,12 @@ std::vector<float> run_stem(const ConvParams& p, const std::vector<float>& x, co
   if (!residual.empty()) ins.push_back({DType::kFloat32, ys, const_cast<float*>(residual.data())});
   std::vector<float> y(static_cast<size_t>(ys.numel()), std::nanf(""));
   TensorRef out{DType::kFloat32, ys, y.data()};
-  std::vector<float> scratch(kernel->scratch_bytes() / sizeof(float) + 16);
+  Scratch scratch(kernel->scratch_bytes());
   ThreadPool pool(threads);
   KernelArgs args;
   args.inputs = ins;
   args.outputs = std::span<const TensorRef>(&out, 1);
-  args.scratch = scratch.data();
+  args.scratch = scratch.get();
   args.pool = &pool;
   EXPECT_TRUE(kernel->run(args).ok());
   return y;
